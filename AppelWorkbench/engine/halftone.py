@@ -1,0 +1,60 @@
+"""The roster of spots in staggered rows (Appel's Fig. 2) and the plus-sign and square symbols."""
+
+import numpy as np
+
+SYMBOL_PLUS = "plus"
+SYMBOL_SQUARE = "square"
+SYMBOLS = (SYMBOL_PLUS, SYMBOL_SQUARE)
+
+
+def row_values(lo, hi, spacing):
+    """Row coordinates (y) on the global lattice k*spacing within [lo, hi]; returns (k, y)."""
+    k0 = int(np.ceil(lo / spacing - 1e-9))
+    k1 = int(np.floor(hi / spacing + 1e-9))
+    k = np.arange(k0, k1 + 1)
+    return k, k * spacing
+
+
+def row_sites(row_index, xlo, xhi, spacing):
+    """x positions of the spots on row row_index: lattice i*spacing, odd rows offset by half a spacing."""
+    off = 0.5 * spacing if (int(row_index) % 2) else 0.0
+    i0 = int(np.ceil((xlo - off) / spacing - 1e-9))
+    i1 = int(np.floor((xhi - off) / spacing + 1e-9))
+    return off + np.arange(i0, i1 + 1) * spacing
+
+
+def roster(bbox_min, bbox_max, spacing):
+    """All spots (S,2) within the picture range bbox, in staggered rows; plus the row index of each."""
+    ks, ys = row_values(bbox_min[1], bbox_max[1], spacing)
+    pts, rows = [], []
+    for k, y in zip(ks, ys):
+        xs = row_sites(k, bbox_min[0], bbox_max[0], spacing)
+        pts.append(np.stack([xs, np.full_like(xs, y)], axis=1))
+        rows.append(np.full(len(xs), k))
+    if not pts:
+        return np.zeros((0, 2)), np.zeros(0, dtype=int)
+    return np.concatenate(pts), np.concatenate(rows)
+
+
+def symbol_strokes(center, size, symbol=SYMBOL_PLUS, clip_x=None):
+    """Polylines of one symbol of full width `size` (page mm) at center.
+
+    clip_x (lo, hi) clips horizontal extents (cutting planes stop tone exactly at interval ends).
+    """
+    x, y = center
+    r = 0.5 * size
+    if r <= 0:
+        return []
+    lo, hi = (x - r, x + r) if clip_x is None else (max(x - r, clip_x[0]), min(x + r, clip_x[1]))
+    if symbol == SYMBOL_PLUS:
+        out = []
+        if hi > lo:
+            out.append(np.array([[lo, y], [hi, y]]))
+        if clip_x is None or clip_x[0] <= x <= clip_x[1]:
+            out.append(np.array([[x, y - r], [x, y + r]]))
+        return out
+    if symbol == SYMBOL_SQUARE:
+        if hi <= lo:
+            return []
+        return [np.array([[lo, y - r], [hi, y - r], [hi, y + r], [lo, y + r], [lo, y - r]])]
+    raise ValueError(f"unknown symbol {symbol!r}")

@@ -1,0 +1,194 @@
+"""The pipeline in one function: scene + camera + lights + settings -> plan -> method -> Drawing.
+
+Each method (wireframe, lines, points, cutting-planes, light-rays) is one module with a `run(ctx)`
+that fills picture-frame lines and symbol sites; this file places them on the page.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .drawing import LAYER_OUTLINE, LAYER_TONE, Drawing, PageTransform, fit_transform, segments_to_layer
+from .errors import InputError
+from .halftone import SYMBOLS, symbol_strokes
+from .scene import Camera, Light, Scene
+from .tone import ToneSettings
+
+# Method name -> module (relative to engine) holding run(ctx). Each issue adds its row.
+METHODS = {
+    "wireframe": ".wireframe",
+}
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    method: str = "wireframe"
+    spacing_mm: float = 2.0             # symbol spacing on the page
+    scale: float | None = None          # page mm per model mm; None fits fit_to_mm
+    fit_to_mm: tuple = (277.0, 190.0)   # area to fit when scale is None (A4 landscape less a margin)
+    margin_mm: float = 5.0
+    symbol: str = "plus"
+    max_symbol: float = 0.9             # Hs as a fraction of the spacing
+    tone: ToneSettings = ToneSettings()
+    hidden_lines: bool = False          # draw the hidden-line layers
+    tangent_edges: bool = False         # draw tangent edges (fillet meets plane)
+    shadow_outlines: str | None = "exact"   # "exact", "segments" or None
+    segment_length: float = 0.005       # Appel's outline segment, model units
+    light_rays: int = 1000              # rays of the random light-ray experiment
+    threads: int = 2
+    force: tuple = ()
+    skip: tuple = ()
+    seed: int = 1968
+
+    def validated(self):
+        if self.method not in METHODS:
+            raise InputError(f"unknown method {self.method!r}; use one of: {', '.join(sorted(METHODS))}")
+        if not (np.isfinite(self.spacing_mm) and self.spacing_mm > 0):
+            raise InputError("--spacing must be a positive number of millimetres")
+        if self.scale is not None and not (np.isfinite(self.scale) and self.scale > 0):
+            raise InputError("--scale must be a positive number (page mm per model mm)")
+        if self.symbol not in SYMBOLS:
+            raise InputError(f"unknown symbol {self.symbol!r}; use one of: {', '.join(SYMBOLS)}")
+        return self
+
+
+@dataclass
+class RenderContext:
+    """What a method gets and fills. Lines are picture-frame segments (M,4) in model mm per layer."""
+
+    scene: Scene
+    camera: Camera
+    lights: list
+    settings: RenderSettings
+    pic_min: np.ndarray
+    pic_max: np.ndarray
+    spacing_model: float
+    transform: PageTransform
+    lines: dict = field(default_factory=dict)
+    line_attrs: dict = field(default_factory=dict)   # layer -> dict of per-segment arrays (edge id, qi)
+    sites: dict | None = None   # xy (S,2), h (S,), face (S,), lit (S,L) bool, optional clip (S,2)
+    timings: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+    plan: object = None
+
+    def timed(self, name):
+        return _Timer(self.timings, name)
+
+
+class _Timer:
+    def __init__(self, store, name):
+        self.store, self.name = store, name
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.store[self.name] = self.store.get(self.name, 0.0) + time.perf_counter() - self.t0
+
+
+@dataclass
+class RenderResult:
+    scene: Scene
+    camera: Camera
+    lights: list
+    settings: RenderSettings
+    lines: dict
+    line_attrs: dict
+    sites: dict | None
+    spacing_model: float
+    transform: PageTransform
+    drawing: Drawing
+    timings: dict
+    notes: list
+    plan: object = None
+
+    def lines_json(self):
+        hidden = [self.lines[k] for k in self.lines if k.startswith("hidden")]
+        return {
+            "frame": self.camera.frame_json(),
+            "visible": _seglist(self.lines.get(LAYER_OUTLINE)),
+            "hidden": _seglist(np.concatenate(hidden) if hidden else None),
+            "shadow_outlines": _seglist(self.lines.get("shadow_outline")),
+            "timings_s": {k: round(v, 6) for k, v in self.timings.items()},
+        }
+
+    def symbols_json(self):
+        out = {"spacing_model_mm": self.spacing_model, "frame": self.camera.frame_json(), "sites": []}
+        s = self.sites
+        if s is not None:
+            lit = np.asarray(s["lit"], bool).reshape(len(s["h"]), -1)
+            out["sites"] = [[float(x), float(y), float(h), int(f), [bool(v) for v in l]]
+                            for (x, y), h, f, l in zip(s["xy"], s["h"], s["face"], lit)]
+        return out
+
+
+def _seglist(a):
+    if a is None or len(a) == 0:
+        return []
+    return np.asarray(a, float).reshape(-1, 4).tolist()
+
+
+def picture_range(scene: Scene, camera: Camera):
+    """Range of the projected vertices (Appel's step 1); points behind a perspective eye ignored."""
+    used = np.unique(scene.loop_verts) if len(scene.loop_verts) else np.zeros(0, int)
+    if len(used) == 0:
+        raise InputError("the scene is empty: no faces to draw; select or export some solids")
+    p = camera.project(scene.vertices[used])
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if len(p) == 0:
+        raise InputError("every vertex is behind the eye; move --eye so the model is in front of it")
+    return p.min(axis=0), p.max(axis=0)
+
+
+def render(scene: Scene, camera: Camera, lights=(), settings: RenderSettings = RenderSettings(), plan=None):
+    """Render a scene: the one readable pipeline (scene -> plan -> core -> drawing)."""
+    settings = settings.validated()
+    lights = list(lights)
+    for L in lights:
+        if not isinstance(L, Light):
+            raise InputError("lights must be Light objects")
+    t0 = time.perf_counter()
+    pic_min, pic_max = picture_range(scene, camera)
+    transform, w, h = fit_transform(pic_min, pic_max, settings.scale, settings.margin_mm, settings.fit_to_mm)
+    ctx = RenderContext(scene, camera, lights, settings, pic_min, pic_max,
+                        spacing_model=settings.spacing_mm / transform.scale, transform=transform, plan=plan)
+    module = importlib.import_module(METHODS[settings.method], __package__)
+    with ctx.timed("method_total"):
+        module.run(ctx)
+    with ctx.timed("drawing"):
+        drawing = build_drawing(ctx, w, h)
+    ctx.timings["total"] = time.perf_counter() - t0
+    return RenderResult(scene, camera, lights, settings, ctx.lines, ctx.line_attrs, ctx.sites, ctx.spacing_model,
+                        transform, drawing, ctx.timings, ctx.notes, ctx.plan)
+
+
+def build_drawing(ctx: RenderContext, width_mm, height_mm):
+    """Place picture-frame lines and symbol sites on the page (symbols first, lines over them)."""
+    st = ctx.settings
+    d = Drawing(width_mm, height_mm, meta={"method": st.method, "scale": ctx.transform.scale,
+                                           "spacing_mm": st.spacing_mm})
+    tr = ctx.transform
+    if ctx.sites is not None and len(ctx.sites["h"]):
+        xy = tr.apply(ctx.sites["xy"])
+        size = np.asarray(ctx.sites["h"], float) * st.max_symbol * st.spacing_mm
+        face = np.asarray(ctx.sites["face"])
+        clip = ctx.sites.get("clip")
+        layer_of = ctx.sites.get("layer")
+        for k in np.nonzero((face >= 0) & (size > 0))[0]:
+            cx = None if clip is None else tuple(tr.apply(np.array([[clip[k][0], 0.0], [clip[k][1], 0.0]]))[:, 0])
+            name = LAYER_TONE if layer_of is None else layer_of[k]
+            for poly in symbol_strokes(xy[k], size[k], st.symbol, cx):
+                d.layer(name).add(poly)
+    for name, seg in ctx.lines.items():
+        if seg is not None and len(seg):
+            segments_to_layer(d.layer(name), tr.apply_segments(seg))
+    return d
+
+
+def with_method(settings: RenderSettings, method: str) -> RenderSettings:
+    return replace(settings, method=method)

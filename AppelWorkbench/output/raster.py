@@ -1,0 +1,81 @@
+"""A small rasterizer for PNG previews and pixel tests: polylines with a pen width onto a numpy image."""
+
+import struct
+import zlib
+
+import numpy as np
+
+
+def rasterize(drawing, dpi=100.0, layers=None, pen_scale=1.0):
+    """Grey image (H, W) uint8, 255 = paper, 0 = ink. Each layer drawn with its stroke width."""
+    px_per_mm = dpi / 25.4
+    W = max(1, int(np.ceil(drawing.width_mm * px_per_mm)))
+    H = max(1, int(np.ceil(drawing.height_mm * px_per_mm)))
+    ink = np.zeros((H, W), dtype=bool)
+    for layer in drawing.ordered_layers():
+        if layers is not None and layer.name not in layers:
+            continue
+        r = max(0.5, 0.5 * layer.stroke_mm * px_per_mm * pen_scale)
+        for p in layer.polylines:
+            pts = np.asarray(p, float) * px_per_mm
+            pts[:, 1] = H - pts[:, 1]
+            for a, b in zip(pts[:-1], pts[1:]):
+                _stroke(ink, a, b, r)
+    img = np.full((H, W), 255, dtype=np.uint8)
+    img[ink] = 0
+    return img
+
+
+def _stroke(ink, a, b, r):
+    H, W = ink.shape
+    x0 = int(max(0, np.floor(min(a[0], b[0]) - r)))
+    x1 = int(min(W - 1, np.ceil(max(a[0], b[0]) + r)))
+    y0 = int(max(0, np.floor(min(a[1], b[1]) - r)))
+    y1 = int(min(H - 1, np.ceil(max(a[1], b[1]) + r)))
+    if x1 < x0 or y1 < y0:
+        return
+    ys, xs = np.mgrid[y0:y1 + 1, x0:x1 + 1]
+    px, py = xs + 0.5, ys + 0.5
+    d = b - a
+    L2 = float(d @ d)
+    if L2 == 0:
+        t = np.zeros_like(px)
+    else:
+        t = np.clip(((px - a[0]) * d[0] + (py - a[1]) * d[1]) / L2, 0, 1)
+    qx, qy = a[0] + t * d[0], a[1] + t * d[1]
+    ink[y0:y1 + 1, x0:x1 + 1] |= (px - qx) ** 2 + (py - qy) ** 2 <= r * r
+
+
+def png_bytes(img):
+    """Encode a grey (H, W) or RGB (H, W, 3) uint8 image as PNG."""
+    img = np.asarray(img, dtype=np.uint8)
+    color = 0 if img.ndim == 2 else 2
+    H, W = img.shape[:2]
+    raw = b"".join(b"\x00" + img[y].tobytes() for y in range(H))
+
+    def chunk(tag, data):
+        c = struct.pack(">I", len(data)) + tag + data
+        return c + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", W, H, 8, color, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+
+
+def read_png_grey(data):
+    """Decode a PNG written by png_bytes (8-bit grey or RGB, no interlace) back to an array."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, W, H, color = 8, b"", 0, 0, 0
+    while pos < len(data):
+        n = struct.unpack(">I", data[pos:pos + 4])[0]
+        tag = data[pos + 4:pos + 8]
+        body = data[pos + 8:pos + 8 + n]
+        if tag == b"IHDR":
+            W, H, _, color = struct.unpack(">IIBB", body[:10])
+        elif tag == b"IDAT":
+            idat += body
+        pos += 12 + n
+    ch = 1 if color == 0 else 3
+    raw = zlib.decompress(idat)
+    rows = [np.frombuffer(raw[y * (W * ch + 1) + 1:(y + 1) * (W * ch + 1)], dtype=np.uint8) for y in range(H)]
+    img = np.stack(rows).reshape(H, W, ch)
+    return img[:, :, 0] if ch == 1 else img

@@ -1,0 +1,1 @@
+# FreeCAD runs this in the GUI for every folder in Mod/: registers the Appel workbench.
