@@ -78,6 +78,14 @@ class RenderContext:
     def timed(self, name):
         return _Timer(self.timings, name)
 
+    def effect_on(self, name, light=None):
+        """True unless the effect plan (engine/plan.py) skips this effect (for this light index).
+
+        Names: hidden_lines, tone, cast_shadows, self_shadow, shadow_outlines, falloff,
+        surface_tones, extra_lights, hidden_layer (docs/effects.md).
+        """
+        return True if self.plan is None else bool(self.plan.enabled(name, light))
+
 
 class _Timer:
     def __init__(self, store, name):
