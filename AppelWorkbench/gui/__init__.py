@@ -1,0 +1,1 @@
+"""The FreeCAD GUI layer: commands, task panel, preferences, view providers (the only Qt/FreeCADGui importers)."""
