@@ -1,0 +1,134 @@
+"""Shading semantics shared by every shading method: lit side, cos, falloff and H per spot (Appel eq. 1-6).
+
+A spot on face f is lit by light i when the face is seen from its lit side for that light and no other
+surface blocks the segment to the light (Appel's step 4). For a solid face the lit side is the outer
+side: n.l > 0 and the eye sees the outer side. A sheet is two-sided: the side the eye sees decides,
+and the spot is on its lit side when the light is on that same side. cos theta_i = |n.l| on the seen
+side. Point lights: l and D per spot, falloff (D_ref/D)^2 with D_ref = distance from the light to the
+scene centre (engine/tone.py). H = light_term (eq. 1a/1b, 2-5), then surface_tone (eq. 6).
+
+Effects (ctx.effect_on, docs/effects.md) handled here:
+- falloff (per light): off -> factor 1 (the point light acts as a direction for its intensity);
+- surface_tones: off -> eq. 6 not applied (H as from the light terms);
+- extra_lights (per light): off -> the light is dropped from the sums (its share is given to the
+  others, eq. 3-4 over the kept lights) and reported unlit; light 0 is never dropped;
+- cast_shadows / self_shadow (per light): both off -> no shadow ray is needed (`needs_shadow_rays`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .tone import ToneSettings, light_term, shadow_shares, surface_tone
+
+
+def _effect(ctx, name, light=None):
+    return True if ctx is None else bool(ctx.effect_on(name, light=light))
+
+
+def kept_lights(lights, ctx=None):
+    """(L,) bool: lights that take part (extra_lights may drop lights 1.. with a planner note)."""
+    keep = np.ones(len(lights), dtype=bool)
+    for i in range(1, len(lights)):
+        keep[i] = _effect(ctx, "extra_lights", i)
+    return keep
+
+
+def needs_shadow_rays(ctx, light_index):
+    """True when spots must be tested for occlusion toward this light (cast or self shadows)."""
+    return _effect(ctx, "cast_shadows", light_index) or _effect(ctx, "self_shadow", light_index)
+
+
+def eye_vectors(camera, points):
+    """(S,3) unit vectors from each point toward the eye (orthographic: the view direction)."""
+    p = np.asarray(points, float).reshape(-1, 3)
+    if not camera.is_perspective:
+        return np.broadcast_to(np.asarray(camera.view_dir, float), p.shape).copy()
+    v = camera.eye[None, :] - p
+    n = np.linalg.norm(v, axis=1, keepdims=True)
+    return v / np.where(n > 0, n, 1.0)
+
+
+def light_vectors(light, points):
+    """(unit (S,3) vectors toward the light, distances (S,)): inf distance for a distant light."""
+    p = np.asarray(points, float).reshape(-1, 3)
+    if not light.is_point:
+        return np.broadcast_to(np.asarray(light.direction, float), p.shape).copy(), np.full(len(p), np.inf)
+    v = np.asarray(light.position, float)[None, :] - p
+    d = np.linalg.norm(v, axis=1)
+    return v / np.where(d > 0, d, 1.0)[:, None], d
+
+
+def reference_distance(scene, light):
+    """D_ref: the point light's distance to the scene centre (the falloff is 1 there)."""
+    return float(np.linalg.norm(np.asarray(light.position, float) - scene.center()))
+
+
+@dataclass
+class SpotLighting:
+    """Per spot and light: on the lit side, cos theta = |n.l|, falloff factor; seen side sign per spot."""
+
+    seen_sign: np.ndarray   # (S,) +1 eye sees the outer (normal) side, -1 the inner, 0 edge-on
+    lit_side: np.ndarray    # (S, L) bool: the seen side of the face is the side lit by light i
+    cos: np.ndarray         # (S, L) |n.l|
+    falloff: np.ndarray     # (S, L) (D_ref/D)^2, 1 for distant lights or when falloff is skipped
+    distance: np.ndarray    # (S, L) distance to the light (inf for distant lights)
+
+
+def spot_lighting(scene, camera, lights, faces, points, ctx=None) -> SpotLighting:
+    """Facing and cos for spots (points on faces). faces (S,) ints (>= 0), points (S,3)."""
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1)
+    p = np.asarray(points, float).reshape(-1, 3)
+    n = scene.face_normal[faces]
+    two_sided = scene.face_two_sided()[faces] if len(faces) else np.zeros(0, bool)
+    seen = np.sign(np.einsum("ij,ij->i", n, eye_vectors(camera, p)))
+    S, L = len(faces), len(lights)
+    lit_side = np.zeros((S, L), bool)
+    cos = np.zeros((S, L))
+    fall = np.ones((S, L))
+    dist = np.full((S, L), np.inf)
+    for i, light in enumerate(lights):
+        l, d = light_vectors(light, p)
+        nl = np.einsum("ij,ij->i", n, l)
+        side = np.sign(nl)
+        # Solid: outer side lit and seen; sheet: light on the side the eye sees (Appel's step 4).
+        lit_side[:, i] = np.where(two_sided, (side == seen) & (seen != 0), (side > 0) & (seen > 0))
+        cos[:, i] = np.abs(nl)
+        dist[:, i] = d
+        if light.is_point and _effect(ctx, "falloff", i):
+            with np.errstate(divide="ignore"):
+                fall[:, i] = (reference_distance(scene, light) / d) ** 2
+    return SpotLighting(seen, lit_side, cos, fall, dist)
+
+
+def spot_tone(scene, lights, faces, lighting: SpotLighting, blocked, tone: ToneSettings = ToneSettings(), ctx=None):
+    """(H (S,) relative to Hs, lit (S,L) bool) from the lighting and the occlusion per light.
+
+    blocked (S,L) bool: a surface lies between the spot and light i (None: nothing blocks).
+    """
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1)
+    S, L = lighting.cos.shape
+    lit = lighting.lit_side.copy()
+    if blocked is not None:
+        lit &= ~np.asarray(blocked, bool).reshape(S, L)
+    keep = kept_lights(lights, ctx)
+    lit[:, ~keep] = False
+    if S == 0 or L == 0:
+        return np.ones(S), lit
+    intens = np.array([lt.intensity for lt in lights], float)[keep]
+    h = light_term(lighting.cos[:, keep], lit[:, keep], shadow_shares(intens), tone.contrast_h,
+                   lighting.falloff[:, keep])
+    if _effect(ctx, "surface_tones"):
+        h = surface_tone(h, scene.face_tone[faces], tone)
+    else:
+        h = np.clip(h, 0.0, 1.0)
+    return h, lit
+
+
+def shade_spots(scene, camera, lights, faces, points, blocked=None, tone: ToneSettings = ToneSettings(), ctx=None):
+    """Convenience: spot_lighting then spot_tone; returns (H (S,), lit (S,L), SpotLighting)."""
+    lighting = spot_lighting(scene, camera, lights, faces, points, ctx)
+    h, lit = spot_tone(scene, lights, faces, lighting, blocked, tone, ctx)
+    return h, lit, lighting
