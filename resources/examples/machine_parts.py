@@ -1,0 +1,91 @@
+"""The paper's machine parts (Figs. 10-15): a stepped bracket, a block with a rectangular opening the
+light passes through (Figs. 13-14), a base plate, and their assembly (Figs. 12, 15).
+
+Run inside FreeCAD (or with FreeCAD importable). Every part is a closed solid, parametric in its
+dimensions; build_assembly(doc) places the three parts on the base as in Fig. 15.
+"""
+
+import FreeCAD
+import Part
+
+V = FreeCAD.Vector
+
+VIEWS = {
+    "fig10a": {"view_dir": (1.0, -1.3, 0.9), "up": (0, 0, 1)},
+    "fig10b": {"view_dir": (1.0, -1.3, 0.9), "up": (0, 0, 1)},
+    "fig11": {"view_dir": (-1.0, -1.5, 1.0), "up": (0, 0, 1)},
+    "fig13": {"view_dir": (1.2, -1.0, 0.8), "up": (0, 0, 1)},
+    "fig14": {"view_dir": (1.2, -1.0, 0.8), "up": (0, 0, 1)},
+    "fig12": {"view_dir": (1.0, -1.6, 1.1), "up": (0, 0, 1)},
+    "fig15": {"view_dir": (1.3, -1.1, 1.0), "up": (0, 0, 1)},
+}
+# Fig. 10 and Figs. 13/14 show the same part with the light moved.
+LIGHTS = {
+    "fig10a": [{"direction": (0.5, -0.3, 0.8)}],
+    "fig10b": [{"direction": (-0.7, -0.5, 0.5)}],
+    "fig11": [{"direction": (0.4, -0.6, 0.7)}],
+    "fig13": [{"direction": (0.3, -0.8, 0.55)}],
+    "fig14": [{"direction": (0.05, 0.35, 0.94)}],   # high behind: light through the opening
+    "fig12": [{"direction": (0.5, -0.4, 0.75)}],
+    "fig15": [{"direction": (0.5, -0.4, 0.75)}, {"direction": (-0.6, -0.2, 0.6), "intensity": 0.4}],
+}
+
+
+def stepped_bracket(length=30.0, width=16.0, base_h=5.0, step_h=12.0, step_len=10.0, slot_w=6.0):
+    """An L-shaped bracket with a slot through its upright (Fig. 10)."""
+    base = Part.makeBox(length, width, base_h)
+    upright = Part.makeBox(step_len, width, step_h, V(0, 0, base_h))
+    slot = Part.makeBox(step_len + 2, slot_w, step_h * 0.6, V(-1, (width - slot_w) / 2, base_h + step_h * 0.2))
+    wedge = Part.makePolygon([V(step_len, 0, base_h), V(step_len + 8, 0, base_h), V(step_len, 0, base_h + 8),
+                              V(step_len, 0, base_h)])
+    rib = Part.Face(wedge).extrude(V(0, 3, 0))
+    rib2 = rib.copy()
+    rib2.translate(V(0, width - 3, 0))
+    return base.fuse([upright, rib, rib2]).cut(slot).removeSplitter()
+
+
+def block_with_opening(size=(24.0, 16.0, 18.0), opening=(10.0, 8.0), wall=3.0):
+    """A hollow block with a rectangular opening in its top: light passes through onto the floor inside
+    (Figs. 13-14). The side facing -y is open below so the lit patch inside can be seen."""
+    sx, sy, sz = size
+    outer = Part.makeBox(sx, sy, sz)
+    inner = Part.makeBox(sx - 2 * wall, sy - 2 * wall, sz - 2 * wall, V(wall, wall, wall))
+    ox, oy = opening
+    hole = Part.makeBox(ox, oy, wall + 2, V((sx - ox) / 2, (sy - oy) / 2, sz - wall - 1))
+    window = Part.makeBox(sx - 4 * wall, wall + 2, sz * 0.45, V(2 * wall, -1, wall))
+    return outer.cut(inner).cut(hole).cut(window).removeSplitter()
+
+
+def base_plate(length=80.0, width=44.0, thickness=4.0):
+    return Part.makeBox(length, width, thickness, V(-8, -12, -thickness))
+
+
+def _add(doc, name, shape):
+    obj = doc.addObject("Part::Feature", name)
+    obj.Shape = shape
+    return obj
+
+
+def build_bracket(doc=None, **dims):
+    doc = doc or FreeCAD.newDocument("Bracket")
+    objs = [_add(doc, "Bracket", stepped_bracket(**dims))]
+    doc.recompute()
+    return objs
+
+
+def build_block(doc=None, **dims):
+    doc = doc or FreeCAD.newDocument("Block")
+    objs = [_add(doc, "Block", block_with_opening(**dims))]
+    doc.recompute()
+    return objs
+
+
+def build_assembly(doc=None):
+    """The bracket and the block side by side on the base plate (Figs. 12, 15)."""
+    doc = doc or FreeCAD.newDocument("Assembly")
+    bracket = stepped_bracket()
+    block = block_with_opening()
+    block.translate(V(38, 0, 0))
+    objs = [_add(doc, "Base", base_plate()), _add(doc, "Bracket", bracket), _add(doc, "Block", block)]
+    doc.recompute()
+    return objs
