@@ -40,7 +40,7 @@ test-cpp: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
 test-engine: build
-	$(VPY) -m pytest -q tests/engine tests/output
+	$(VPY) -m pytest -q $(wildcard tests/engine tests/output)
 
 test-freecad: build
 	$(VPY) -m pytest -q tests/freecad
