@@ -1,0 +1,298 @@
+"""The accuracy-vs-time study: what each method's error costs in time, against exact references.
+
+Run: bin/appel bench accuracy [--quick]   (or: python3 bench/accuracy.py [--quick])
+Writes bench/results/accuracy.csv, bench/results/accuracy_*.png, resources/presets.json and
+regenerates docs/accuracy.md from them. Every reference is independent of the swept parameter:
+analytic shadow polygons (box on plate; light through an opening), the exact shadow outline,
+OpenCASCADE's exact hidden lines, the B-rep's exact areas.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import sys
+import time
+import tracemalloc
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+from AppelWorkbench.engine import primitives  # noqa: E402
+from AppelWorkbench.engine.render import METHODS, RenderSettings, render  # noqa: E402
+from AppelWorkbench.engine.scene import KIND_SHEET, Camera, Light, SceneObject  # noqa: E402
+
+RESULTS = os.path.join(ROOT, "bench", "results")
+CSV_PATH = os.path.join(RESULTS, "accuracy.csv")
+COLUMNS = ["study", "scene", "method", "parameter", "value", "error", "error_unit", "time_s", "memory_mb", "note"]
+SHADING = [m for m in ("points", "cutting-planes") if m in METHODS]
+
+
+def _measure(fn):
+    """(result, seconds, peak MB of Python/numpy allocations) of one call."""
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    out = fn()
+    dt = time.perf_counter() - t0
+    peak = tracemalloc.get_traced_memory()[1] / 2 ** 20
+    tracemalloc.stop()
+    return out, dt, peak
+
+
+def _hull_area(pts):
+    """Area of the convex hull of 2D points (monotone chain)."""
+    p = sorted(map(tuple, np.round(np.asarray(pts, float), 15)))
+    if len(p) < 3:
+        return 0.0
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for q in p:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(q)
+    for q in reversed(p):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(q)
+    h = np.array(lower[:-1] + upper[:-1])
+    x, y = h[:, 0], h[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)))
+
+
+# ---- scenes with exact answers -------------------------------------------------------------------
+def box_on_plate_case():
+    """Unit box on a 6x6 plate seen from the top, one distant light: exact visible shadow area."""
+    scene = primitives.box_on_plate()
+    light = Light(direction=(1.0, 0.6, 1.5))
+    l = np.asarray(light.direction)
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    shadow = corners[:, :2] - l[None, :2] * (corners[:, 2:3] / l[2])
+    exact = _hull_area(shadow) - 1.0          # the footprint under the box is hidden from the top
+    camera = Camera.orthographic((0, 0, 1), up=(0, 1, 0), target=(0, 0, 0))
+    plate_faces = np.nonzero(scene.face_object == 1)[0]
+    return scene, camera, [light], plate_faces, exact
+
+
+def opening_case():
+    """Fig. 14: a plate with a square opening above a floor; exact floor area in shadow seen from the top."""
+    from AppelWorkbench.engine.scene import Scene
+    v = [[0, 0, 2], [4, 0, 2], [4, 4, 2], [0, 4, 2], [1.5, 1.5, 2], [2.5, 1.5, 2], [2.5, 2.5, 2], [1.5, 2.5, 2],
+         [-4, -4, 0], [8, -4, 0], [8, 8, 0], [-4, 8, 0]]
+    faces = [[[0, 1, 2, 3], [4, 7, 6, 5]], [[8, 9, 10, 11]]]
+    scene = Scene.from_polygons(np.array(v, float), faces, [0, 1], [0, 0],
+                                (SceneObject("Plate", KIND_SHEET), SceneObject("Floor", KIND_SHEET)))
+    light = Light(direction=(0.3, 0.2, 1.0))
+    l = np.asarray(light.direction)
+    sx, sy = -l[0] * 2 / l[2], -l[1] * 2 / l[2]
+    # Floor shadow = plate shifted by (sx, sy) minus the shifted opening; visible = outside the plate
+    # or inside the opening.
+    through_lit = max(0, 1 - abs(sx)) * max(0, 1 - abs(sy))
+    outside = 16.0 - max(0, 4 - abs(sx)) * max(0, 4 - abs(sy))
+    exact = outside + (1.0 - through_lit)
+    camera = Camera.orthographic((0, 0, 1), up=(0, 1, 0), target=(0, 0, 0))
+    return scene, camera, [light], np.array([1]), exact
+
+
+def shadow_area_estimate(result, faces):
+    s = result.sites
+    if s is None or len(s["h"]) == 0:
+        return 0.0
+    on = np.isin(np.asarray(s["face"]), faces)
+    lit = np.asarray(s["lit"], bool).reshape(len(s["h"]), -1)[:, 0]
+    return float(np.count_nonzero(on & ~lit)) * result.spacing_model ** 2
+
+
+# ---- studies -------------------------------------------------------------------------------------
+def study_shadow_area(rows, quick):
+    spacings = [4.0, 2.0, 1.0, 0.5] if quick else [4.0, 2.0, 1.0, 0.5, 0.25, 0.125]
+    for scene_name, case in (("box_on_plate", box_on_plate_case), ("opening", opening_case)):
+        scene, camera, lights, faces, exact = case()
+        for method in SHADING:
+            for sp in spacings:
+                st = RenderSettings(method=method, spacing_mm=sp, scale=20.0, shadow_outlines=None)
+                res, dt, mem = _measure(lambda: render(scene, camera, lights, st))
+                est = shadow_area_estimate(res, faces)
+                rows.append(dict(study="shadow_area", scene=scene_name, method=method, parameter="spacing_mm",
+                                 value=sp, error=abs(est - exact) / exact, error_unit="relative area",
+                                 time_s=res.timings.get("method_total", dt), memory_mb=mem,
+                                 note=f"exact {exact:.6f} model mm^2, estimate {est:.6f}"))
+
+
+def study_threads(rows, quick):
+    scene, camera, lights, faces, exact = box_on_plate_case()
+    for method in SHADING:
+        for th in (1, 2):
+            st = RenderSettings(method=method, spacing_mm=0.5, scale=20.0, threads=th, shadow_outlines=None)
+            res, dt, mem = _measure(lambda: render(scene, camera, lights, st))
+            est = shadow_area_estimate(res, faces)
+            rows.append(dict(study="threads", scene="box_on_plate", method=method, parameter="threads", value=th,
+                             error=abs(est - exact) / exact, error_unit="relative area",
+                             time_s=res.timings.get("method_total", dt), memory_mb=mem, note=""))
+
+
+def study_shadow_outlines(rows, quick):
+    try:
+        from AppelWorkbench.engine import shadows
+    except ImportError:
+        return
+    scene, camera, lights, faces, exact = box_on_plate_case()
+    ref, _, _ = _measure(lambda: shadows.shadow_outlines(scene, camera, lights, method="exact"))
+    ref = np.asarray(ref, float).reshape(-1, 4)
+    lengths = [0.1, 0.05, 0.02] if quick else [0.1, 0.05, 0.02, 0.01, 0.005]
+    for L in lengths:
+        seg, dt, mem = _measure(lambda: shadows.shadow_outlines(scene, camera, lights, method="segments",
+                                                                segment_length=L))
+        rows.append(dict(study="shadow_outline", scene="box_on_plate", method="segments",
+                         parameter="segment_length", value=L, error=_hausdorff(seg, ref), error_unit="model mm",
+                         time_s=dt, memory_mb=mem, note=f"{len(np.asarray(seg).reshape(-1, 4))} segments"))
+    _, dt, mem = _measure(lambda: shadows.shadow_outlines(scene, camera, lights, method="exact"))
+    rows.append(dict(study="shadow_outline", scene="box_on_plate", method="exact", parameter="segment_length",
+                     value=0.0, error=0.0, error_unit="model mm", time_s=dt, memory_mb=mem, note="the reference"))
+
+
+def _sample(seg, step):
+    seg = np.asarray(seg, float).reshape(-1, 4)
+    pts = []
+    for x1, y1, x2, y2 in seg:
+        n = max(1, int(np.ceil(np.hypot(x2 - x1, y2 - y1) / step)))
+        t = np.linspace(0, 1, n + 1)[:, None]
+        pts.append(np.array([x1, y1]) * (1 - t) + np.array([x2, y2]) * t)
+    return np.concatenate(pts) if pts else np.zeros((0, 2))
+
+
+def _dist_to_segments(pts, seg):
+    seg = np.asarray(seg, float).reshape(-1, 4)
+    if len(seg) == 0 or len(pts) == 0:
+        return np.full(len(pts), np.inf)
+    best = np.full(len(pts), np.inf)
+    for i in range(0, len(seg), 256):
+        s = seg[i:i + 256]
+        a, b = s[:, :2], s[:, 2:]
+        d = b - a
+        L2 = np.maximum((d * d).sum(1), 1e-300)
+        t = np.clip(((pts[:, None, :] - a[None]) * d[None]).sum(2) / L2[None], 0, 1)
+        q = a[None] + t[..., None] * d[None]
+        best = np.minimum(best, np.sqrt(((pts[:, None, :] - q) ** 2).sum(2)).min(1))
+    return best
+
+
+def _hausdorff(a, b, step=0.002):
+    pa, pb = _sample(a, step), _sample(b, step)
+    if len(pa) == 0 or len(pb) == 0:
+        return float("inf")
+    return float(max(_dist_to_segments(pa, b).max(), _dist_to_segments(pb, a).max()))
+
+
+def study_tone(rows, quick):
+    """Ink coverage of the rasterized halftone on a lit face against its target darkness H."""
+    from AppelWorkbench.output.raster import rasterize
+    scene = primitives.box(lo=(0, 0, 0), hi=(10, 10, 1))
+    camera = Camera.orthographic((0, 0, 1), up=(0, 1, 0), target=(5, 5, 0))
+    for method in SHADING:
+        for symbol in ("plus", "square"):
+            for sp in ([2.0, 1.0] if quick else [2.0, 1.0, 0.5]):
+                errs, t = [], 0.0
+                for cosl in (0.2, 0.5, 0.8):
+                    light = Light(direction=(np.sqrt(1 - cosl ** 2), 0, cosl))
+                    st = RenderSettings(method=method, spacing_mm=sp, scale=10.0, symbol=symbol,
+                                        shadow_outlines=None)
+                    res, dt, _ = _measure(lambda: render(scene, camera, [light], st))
+                    t += dt
+                    dark = RenderSettings(method=method, spacing_mm=sp, scale=10.0, symbol=symbol,
+                                          shadow_outlines=None)
+                    ref = render(scene, camera, [Light(direction=(1, 0, -0.2))], dark)  # top face unlit: H = 1
+                    img = rasterize(res.drawing, dpi=600, layers={"tone"})
+                    img1 = rasterize(ref.drawing, dpi=600, layers={"tone"})
+                    h, w = img.shape
+                    win = (slice(h // 4, 3 * h // 4), slice(w // 4, 3 * w // 4))
+                    cov = float((img[win] < 128).mean())
+                    cov1 = float((img1[win] < 128).mean())
+                    target = 0.8 * (1 - cosl)
+                    errs.append(abs(cov / cov1 - target) if cov1 > 0 else 1.0)
+                rows.append(dict(study="tone", scene="slab_top", method=method, parameter=f"spacing_mm ({symbol})",
+                                 value=sp, error=float(np.mean(errs)), error_unit="coverage ratio vs H",
+                                 time_s=t / 3, memory_mb=0.0, note=f"symbol {symbol}, 600 dpi, pen 0.18 mm"))
+
+
+def study_tessellation(rows, quick):
+    """Deflection of FreeCAD's mesher against the B-rep's exact area, and what it costs."""
+    try:
+        sys.path.append("/usr/lib/freecad-python3/lib")
+        import FreeCAD  # noqa: F401  (must come before Part: importing Part first crashes 0.20.2)
+        import Part  # noqa: F401
+        from AppelWorkbench.app import extract
+    except Exception as e:  # FreeCAD or the extractor missing: the study says so
+        rows.append(dict(study="tessellation", scene="-", method="-", parameter="-", value=0, error=float("nan"),
+                         error_unit="-", time_s=0, memory_mb=0, note=f"skipped: {e}"))
+        return
+    import Part
+    shape = Part.makeCylinder(10, 20).fuse(Part.makeSphere(8, __import__("FreeCAD").Vector(0, 0, 20)))
+    exact = shape.Area
+    for lin in ([1.0, 0.3, 0.1] if quick else [1.0, 0.5, 0.3, 0.1, 0.05, 0.02]):
+        fn = getattr(extract, "scene_from_shapes", None) or getattr(extract, "scene_from_shape", None)
+        if fn is None:
+            return
+        try:
+            scene, dt, mem = _measure(lambda: fn([shape], linear_deflection=lin, angular_deflection=0.5)
+                                      if fn.__name__ == "scene_from_shapes" else
+                                      fn(shape, linear_deflection=lin, angular_deflection=0.5))
+        except TypeError:
+            return
+        scene = scene[0] if isinstance(scene, tuple) else scene
+        err = abs(float(scene.face_areas().sum()) - exact) / exact
+        rows.append(dict(study="tessellation", scene="cylinder+sphere", method="meshFromShape",
+                         parameter="linear_deflection", value=lin, error=err, error_unit="relative area",
+                         time_s=dt, memory_mb=mem, note=f"{len(scene.triangles)} triangles"))
+
+
+STUDIES = [study_shadow_area, study_threads, study_shadow_outlines, study_tone, study_tessellation]
+
+
+def pareto(points):
+    """Indices of (time, error) points not dominated by another (cheaper and at least as accurate)."""
+    idx = []
+    for i, (t, e) in enumerate(points):
+        if not any((t2 <= t and e2 <= e) and (t2 < t or e2 < e) for j, (t2, e2) in enumerate(points) if j != i):
+            idx.append(i)
+    return idx
+
+
+def run(quick=False, out=sys.stdout):
+    rows = []
+    for study in STUDIES:
+        t0 = time.perf_counter()
+        study(rows, quick)
+        print(f"{study.__name__}: {time.perf_counter() - t0:.1f} s", file=out)
+    os.makedirs(RESULTS, exist_ok=True)
+    from AppelWorkbench.output.atomic import atomic_write
+    import io
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+    atomic_write(CSV_PATH, buf.getvalue())
+    print(f"wrote {CSV_PATH} ({len(rows)} rows)", file=out)
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a reduced sweep that finishes in under 2 minutes")
+    args = ap.parse_args(argv)
+    rows = run(args.quick)
+    from bench import accuracy_report
+    accuracy_report.write_report(rows, quick=args.quick)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
