@@ -28,9 +28,12 @@ _OPTION_KEYS = {
     "view_dir": "--view-dir", "up": "--up", "eye": "--eye", "target": "--target", "light": "--light",
     "point_light": "--point-light", "spacing": "--spacing", "scale": "--scale", "method": "--method",
     "symbol": "--symbol", "contrast": "--contrast", "flight": "--flight", "ftone": "--ftone",
-    "object": "--object", "preset": "--preset", "light_rays": "--light-rays",
+    "object": "--object", "preset": "--preset", "linear_deflection": "--linear-deflection",
+    "angular_deflection": "--angular-deflection",
 }
-_FLAG_KEYS = {"ortho": "--ortho", "perspective": "--perspective", "hidden": "--hidden"}
+_REPEATABLE = {"light", "point_light", "object"}   # lists of these repeat the option; other lists are vectors
+_FLAG_KEYS = {"ortho": "--ortho", "perspective": "--perspective", "hidden": "--hidden",
+              "tangent_edges": "--tangent-edges"}
 
 
 @dataclass(frozen=True)
@@ -47,7 +50,8 @@ class Sheet:
                     args.append(_FLAG_KEYS[key])
                 continue
             opt = _OPTION_KEYS[key]
-            for v in value if isinstance(value, list) else [value]:
+            repeat = key in _REPEATABLE and isinstance(value, list)
+            for v in value if repeat else [value]:
                 args += [opt, _fmt(v)]
         return args + ["-o", outdir]
 

@@ -13,6 +13,8 @@ from .engine.errors import AppelError
 # Subcommand name -> module with add_arguments(parser) and main(args) -> exit code. Each issue adds its row.
 SUBCOMMANDS = {
     "render": "AppelWorkbench.commands.render",
+    "batch": "AppelWorkbench.commands.batch",
+    "bench": "AppelWorkbench.commands.bench",
 #    "demo": "AppelWorkbench.commands.demo",
 }
 
