@@ -15,7 +15,7 @@ SUBCOMMANDS = {
     "render": "AppelWorkbench.commands.render",
     "batch": "AppelWorkbench.commands.batch",
     "bench": "AppelWorkbench.commands.bench",
-#    "demo": "AppelWorkbench.commands.demo",
+    "demo": "AppelWorkbench.commands.demo",
 }
 
 

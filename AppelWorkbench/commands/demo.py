@@ -1,0 +1,96 @@
+"""Build the paper's Fig. 1 scene (a hollow console over a plane) and render it to out/demo/."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+# Best drawing method first: the demo improves as methods land in engine.render.METHODS.
+METHOD_PREFERENCE = ("cutting-planes", "points", "lines", "wireframe")
+
+
+def add_arguments(p):
+    p.add_argument("-o", "--output", default=os.path.join("out", "demo"), metavar="OUTDIR",
+                   help="folder for demo.FCStd, demo.svg, demo.png (default out/demo)")
+    p.add_argument("--method", help="drawing method (default: the best one available)")
+    p.add_argument("--spacing", type=float, default=2.0, metavar="MM", help="symbol spacing on the page (default 2)")
+
+
+@dataclass
+class DemoRun:
+    """What the output steps share: the document, its model objects, the render result, where to write."""
+
+    doc: object
+    objects: list
+    result: object
+    outdir: str
+    name: str = "demo"
+    written: list = field(default_factory=list)
+
+    def path(self, ext):
+        return os.path.join(self.outdir, f"{self.name}.{ext}")
+
+
+def best_method(methods):
+    return next(m for m in METHOD_PREFERENCE + tuple(sorted(methods)) if m in methods)
+
+
+# ---- output steps, in order; each writes whole files and returns their paths ------------------------
+def write_svg_png(run: DemoRun):
+    from ..output.picture import write_picture
+
+    return write_picture(run.result.drawing, run.outdir, run.name,
+                         title=f"Appel 1968, Fig. 1: console ({run.result.settings.method})")
+
+
+def save_document(run: DemoRun):
+    """demo.FCStd: the model objects (and whatever pages earlier steps added), saved atomically."""
+    os.makedirs(run.outdir, exist_ok=True)
+    # A fresh folder beside the target (FreeCAD would back up an existing temp file as .FCStd1).
+    tmpdir = tempfile.mkdtemp(prefix=f".{run.name}.", dir=run.outdir)
+    try:
+        tmp = os.path.join(tmpdir, f"{run.name}.FCStd")
+        run.doc.saveAs(tmp)
+        os.replace(tmp, run.path("FCStd"))
+    finally:
+        shutil.rmtree(tmpdir, ignore_errors=True)
+    return [run.path("FCStd")]
+
+
+# The TechDraw page (app/techdraw.py) goes before save_document so demo.FCStd holds it; demo.pdf and
+# demo.hpgl are further rows (after write_svg_png).
+OUTPUT_STEPS = [write_svg_png, save_document]
+
+
+def main(args):
+    from ..app.examples import load_example
+    from ..app.extract import extract_objects
+    from ..app.freecad_env import load_freecad
+    from ..engine.errors import InputError
+    from ..engine.render import METHODS, RenderSettings, render
+    from ..engine.scene import Camera, Light
+
+    FreeCAD = load_freecad()
+    method = args.method or best_method(METHODS)
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; use one of: {', '.join(sorted(METHODS))}")
+    console = load_example("console")
+    doc = FreeCAD.newDocument("Demo")
+    try:
+        objects = console.build(doc)
+        scene = extract_objects(objects)
+        view = console.VIEWS["fig1"]
+        camera = Camera.orthographic(view["view_dir"], view["up"])
+        lights = [Light(direction=L["direction"], intensity=L["intensity"]) for L in console.LIGHTS]
+        result = render(scene, camera, lights, RenderSettings(method=method, spacing_mm=args.spacing))
+        run = DemoRun(doc, objects, result, args.output)
+        for step in OUTPUT_STEPS:
+            run.written += step(run)
+    finally:
+        FreeCAD.closeDocument(doc.Name)
+    print(f"demo: Appel's Fig. 1 console drawn with method {method!r}, {len(lights)} light")
+    for p in run.written:
+        print(f"wrote {p}")
+    return 0
