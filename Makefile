@@ -51,5 +51,8 @@ test-sanitize: venv
 	cmake --build build-asan -j $(JOBS) --target appel_tests
 	cd build-asan && ctest --output-on-failure
 
+gallery: build
+	$(PY) resources/examples/gallery.py
+
 clean:
 	rm -rf $(BUILD) build-asan $(CORE) out

@@ -52,7 +52,7 @@ class Sheet:
             opt = _OPTION_KEYS[key]
             repeat = key in _REPEATABLE and isinstance(value, list)
             for v in value if repeat else [value]:
-                args += [opt, _fmt(v)]
+                args.append(f"{opt}={_fmt(v)}")  # '=' form: values may start with '-'
         return args + ["-o", outdir]
 
 
@@ -108,14 +108,19 @@ def load_jobs(path):
                     name = "-".join([m["name"], v["name"], lt["name"], meth])
                     sheets.append(_sheet(name, resolve(m["input"]), s))
     for sh in d.get("sheet", []):
-        s = dict(defaults)
-        s.setdefault("method", methods[0])
-        extra = {k: x for k, x in sh.items() if k not in ("name", "input")}
-        _check_keys(extra, f"[[sheet]] {sh.get('name', '?')}")
-        s.update(extra)
         if "name" not in sh or "input" not in sh:
             raise InputError("every [[sheet]] needs a name and an input")
-        sheets.append(_sheet(sh["name"], resolve(sh["input"]), s))
+        extra = {k: x for k, x in sh.items() if k not in ("name", "input", "methods")}
+        _check_keys(extra, f"[[sheet]] {sh['name']}")
+        # A sheet with a methods list becomes one sheet per method, named <name>-<method>.
+        own = sh.get("methods")
+        for meth in (own if own else [None]):
+            s = dict(defaults)
+            s.setdefault("method", methods[0])
+            s.update(extra)
+            if meth is not None:
+                s["method"] = meth
+            sheets.append(_sheet(sh["name"] + (f"-{meth}" if meth else ""), resolve(sh["input"]), s))
     names = [s.name for s in sheets]
     dup = {n for n in names if names.count(n) > 1}
     if dup:

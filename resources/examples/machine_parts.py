@@ -56,6 +56,17 @@ def block_with_opening(size=(24.0, 16.0, 18.0), opening=(10.0, 8.0), wall=3.0):
     return outer.cut(inner).cut(hole).cut(window).removeSplitter()
 
 
+def stepped_block(length=26.0, width=14.0, height=14.0, step=6.0, groove=5.0):
+    """A block stepped down on one side with a V groove along its top (Fig. 11)."""
+    body = Part.makeBox(length, width, height)
+    stepcut = Part.makeBox(length * 0.45 + 1, width + 2, height - step, V(-1, -1, step))
+    g = groove
+    tri = Part.makePolygon([V(length * 0.45, width / 2 - g / 2, height + 0.01), V(length * 0.45, width / 2 + g / 2, height + 0.01),
+                            V(length * 0.45, width / 2, height - g * 0.6), V(length * 0.45, width / 2 - g / 2, height + 0.01)])
+    vcut = Part.Face(tri).extrude(V(length * 0.55 + 1, 0, 0))
+    return body.cut(stepcut).cut(vcut).removeSplitter()
+
+
 def base_plate(length=80.0, width=44.0, thickness=4.0):
     return Part.makeBox(length, width, thickness, V(-8, -12, -thickness))
 
@@ -80,12 +91,32 @@ def build_block(doc=None, **dims):
     return objs
 
 
+def build_stepped(doc=None, **dims):
+    doc = doc or FreeCAD.newDocument("Stepped")
+    objs = [_add(doc, "Stepped", stepped_block(**dims))]
+    doc.recompute()
+    return objs
+
+
+def build_pair(doc=None):
+    """The two parts of Figs. 10 and 11 assembled (Fig. 12)."""
+    doc = doc or FreeCAD.newDocument("Pair")
+    stepped = stepped_block()
+    stepped.translate(V(32, 1, 0))
+    objs = [_add(doc, "Bracket", stepped_bracket()), _add(doc, "Stepped", stepped)]
+    doc.recompute()
+    return objs
+
+
 def build_assembly(doc=None):
-    """The bracket and the block side by side on the base plate (Figs. 12, 15)."""
+    """The three machine parts on a base plate (Fig. 15)."""
     doc = doc or FreeCAD.newDocument("Assembly")
-    bracket = stepped_bracket()
+    stepped = stepped_block()
+    stepped.translate(V(32, 1, 0))
     block = block_with_opening()
-    block.translate(V(38, 0, 0))
-    objs = [_add(doc, "Base", base_plate()), _add(doc, "Bracket", bracket), _add(doc, "Block", block)]
+    block.translate(V(8, 24, 0))
+    base = Part.makeBox(80, 60, 4, V(-8, -12, -4))
+    objs = [_add(doc, "Base", base), _add(doc, "Bracket", stepped_bracket()), _add(doc, "Stepped", stepped),
+            _add(doc, "Block", block)]
     doc.recompute()
     return objs
