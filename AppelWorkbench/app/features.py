@@ -88,6 +88,7 @@ class ShadedView:
         obj.Proxy = self
         self.setup(obj)
         self.result = None
+        self.pending = None   # a result rendered beforehand (GUI worker thread), used by the next execute
 
     # ---- properties: idempotent setup, re-run on restore so old files migrate -----------------------
     def setup(self, obj):
@@ -114,14 +115,17 @@ class ShadedView:
         obj.SchemaVersion = SCHEMA
 
     def onDocumentRestored(self, obj):
-        self.result = None
+        self.result = self.pending = None
         self.setup(obj)
+        if FreeCAD.GuiUp and obj.ViewObject is not None and obj.ViewObject.Proxy is None:
+            from ..gui import viewproviders   # a file saved by freecadcmd gets its icon and panel
+            viewproviders.ViewProviderShadedView(obj.ViewObject)
 
     def __getstate__(self):
         return None
 
     def __setstate__(self, state):
-        self.result = None
+        self.result = self.pending = None
 
     dumps, loads = __getstate__, __setstate__
 
@@ -142,7 +146,7 @@ class ShadedView:
     # ---- recompute ------------------------------------------------------------------------------------
     def execute(self, obj):
         try:
-            result = render_view(obj)
+            result, self.pending = getattr(self, "pending", None) or render_view(obj), None
         except AppelError as e:
             obj.Status = str(e)
             FreeCAD.Console.PrintError(f"{obj.Label}: {e}\n")
@@ -240,9 +244,15 @@ def settings_of(obj, page=None):
 
 def render_view(obj):
     """Scene, camera, lights and settings from the properties, then the engine's one pipeline."""
+    from ..engine.render import render
+    return render(*prepare(obj))
+
+
+def prepare(obj):
+    """(scene, camera, lights, settings) for render(); reads FreeCAD objects, so call it on the main thread."""
     from dataclasses import replace
 
-    from ..engine.render import picture_range, render
+    from ..engine.render import picture_range
     scene = scene_of(obj)
     camera = camera_of(obj, scene)
     settings = settings_of(obj, page_of(obj))
@@ -252,7 +262,7 @@ def render_view(obj):
         w, h = settings.fit_to_mm
         m = settings.margin_mm
         settings = replace(settings, scale=standard_scale(min((w - 2 * m) / ext[0], (h - 2 * m) / ext[1])))
-    return render(scene, camera, lights_of(obj), settings)
+    return scene, camera, lights_of(obj), settings
 
 
 def standard_scale(fit):
