@@ -1,0 +1,44 @@
+// Bounding-volume hierarchy over triangles in double precision, built with the binned surface-area heuristic.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "appel/vecmath.h"
+
+namespace appel {
+
+/// Axis-aligned box. Built from exact vertex coordinates (min/max round nothing), so it is conservative.
+struct Bounds3 {
+  Point3 lo{1e308, 1e308, 1e308}, hi{-1e308, -1e308, -1e308};
+  void Grow(const Point3& p) {
+    lo = {std::fmin(lo.x, p.x), std::fmin(lo.y, p.y), std::fmin(lo.z, p.z)};
+    hi = {std::fmax(hi.x, p.x), std::fmax(hi.y, p.y), std::fmax(hi.z, p.z)};
+  }
+  void Grow(const Bounds3& b) { Grow(b.lo); Grow(b.hi); }
+  bool Empty() const { return lo.x > hi.x; }
+  double HalfArea() const {
+    if (Empty()) return 0;
+    Vector3 d = hi - lo;
+    return d.x * d.y + d.y * d.z + d.z * d.x;
+  }
+};
+
+/// One node in 64 bytes. Interior: children at first and first+1 (count == 0). Leaf: count triangles
+/// starting at `first` in the leaf-ordered triangle list.
+struct alignas(64) BvhNode {
+  double bounds[6];  // lo x, y, z then hi x, y, z
+  int32_t first;
+  int32_t count;
+};
+
+/// Build result: nodes (root at 0) and the triangle index of each leaf slot.
+struct Bvh {
+  std::vector<BvhNode> nodes;
+  std::vector<int32_t> order;
+  int depth = 0;
+};
+
+/// Binned SAH build over triangle boxes (prim bounds and centroids given); leaves of at most maxLeaf.
+Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf = 4);
+
+}  // namespace appel

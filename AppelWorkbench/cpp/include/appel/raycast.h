@@ -1,0 +1,90 @@
+// Ray casting against the scene's triangles: watertight first-hit and any-hit queries, batched and threaded.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "appel/bvh.h"
+#include "appel/status.h"
+#include "appel/vecmath.h"
+
+namespace appel {
+
+/// One triangle in leaf order with its provenance (scene face and input triangle index).
+struct TriangleRecord {
+  Point3 p0, p1, p2;
+  int32_t face, tri;
+};
+
+/// A first hit: triangle and face ids (-1 = miss), parameter t along the ray (d not normalised),
+/// barycentrics of the hit point.
+struct RayHit {
+  int32_t tri = -1, face = -1, slot = -1;  // slot: position in the leaf-ordered triangle list
+  double t = 0, b0 = 0, b1 = 0, b2 = 0;
+};
+
+/// Ray precomputation of the watertight test (Woop, Benthin & Wald 2013): the axis permutation that
+/// makes z the dominant direction, and the shear that maps the ray onto +z.
+struct ShearedRay {
+  Point3 o;
+  Vector3 d, invD;
+  int kx, ky, kz;
+  double sx, sy, sz;
+  int negX, negY, negZ;
+  explicit ShearedRay(const Point3& origin, const Vector3& dir);
+};
+
+/// Watertight ray/triangle test with a fixed tie-break: the 2D edge functions' signs are exact
+/// (a filter, then exact arithmetic), and a zero edge function is resolved by a symbolic
+/// perturbation of the ray (half-open "owner" rule), so a ray through a shared edge or vertex of a
+/// consistently oriented mesh hits exactly one of the faces there. Hits with t <= the rounding error
+/// bound of t (pbrt-v4 §6.8) or t >= tMax are rejected.
+bool IntersectTriangle(const ShearedRay& ray, const Point3& p0, const Point3& p1, const Point3& p2, double tMax,
+                       RayHit* hit);
+
+/// Conservative rounding error of a point interpolated from barycentrics (pbrt-v4: gamma(7) |b_i p_i|).
+Vector3 HitPointError(const TriangleRecord& tri, double b0, double b1, double b2);
+
+/// Moves a ray origin off its surface by the actual rounding error bound along the face normal, to the
+/// side of w, rounded away (pbrt-v4 OffsetRayOrigin). Never a fixed epsilon.
+Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n, const Vector3& w);
+
+/// The scene for ray queries: triangles with face ids, the BVH, and one unit normal per face.
+class RayScene {
+ public:
+  /// vertices (nv*3), triangles (nt*3) indices, triFace (nt) face id per triangle (>= 0).
+  Status Build(const double* vertices, size_t nv, const int32_t* triangles, const int32_t* triFace, size_t nt);
+
+  bool Intersect(const Point3& o, const Vector3& d, double tMax, RayHit* hit) const;
+  /// Any hit before tMax on a face other than excludeA / excludeB (-1 = none).
+  bool Occluded(const Point3& o, const Vector3& d, double tMax, int32_t excludeA, int32_t excludeB) const;
+  /// Number of triangle crossings before tMax (every hit, each shared edge/vertex crossing once).
+  int32_t CountHits(const Point3& o, const Vector3& d, double tMax) const;
+
+  // Batched queries (rays in, arrays out), parallel over rays with `threads` OpenMP threads.
+  void IntersectBatch(const double* o, const double* d, const double* tMax, size_t n, int threads, int32_t* face,
+                      int32_t* tri, double* t, double* point, double* pError) const;
+  /// Shadow rays from surface points. Direction mode: d is the direction, tMax = inf. Target mode:
+  /// d holds the target point, the segment origin->target is tested with tMax = 1 after the offset.
+  /// exclude: n*excludeCols face ids (excludeCols 0, 1 or 2); pError n*3 or null (then gamma(7)|p|);
+  /// the origin is offset along the normal of the first excluded face.
+  void OccludedBatch(const double* o, const double* d, bool toTarget, const int32_t* exclude, int excludeCols,
+                     const double* pError, size_t n, int threads, uint8_t* out) const;
+  void CountHitsBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
+                      int32_t* out) const;
+
+  size_t TriangleCount() const { return tris_.size(); }
+  const Bvh& bvh() const { return bvh_; }
+  const Vector3& FaceNormal(int32_t f) const { return faceNormal_[f]; }
+  int32_t FaceCount() const { return static_cast<int32_t>(faceNormal_.size()); }
+
+ private:
+  template <typename Visitor>
+  void Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) const;
+
+  Bvh bvh_;
+  std::vector<TriangleRecord> tris_;   // leaf order
+  std::vector<Vector3> faceNormal_;
+};
+
+}  // namespace appel

@@ -1,0 +1,123 @@
+// Binned SAH build of the double-precision BVH (Wald 2007 style binning, 16 bins per axis).
+#include "appel/bvh.h"
+
+#include <algorithm>
+#include <array>
+
+namespace appel {
+namespace {
+
+constexpr int kBins = 16;
+constexpr double kTraversalCost = 1.0;   // relative to one triangle test
+constexpr double kTriangleCost = 1.0;
+constexpr int kMedianDepth = 200;  // depth <= 200 + log2(n) < the traversal stack
+
+struct Task {
+  int32_t node, begin, end, depth;
+};
+
+Point3 Centroid(const Bounds3& b) { return (b.lo + b.hi) * 0.5; }
+
+}  // namespace
+
+Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf) {
+  Bvh bvh;
+  const int32_t n = static_cast<int32_t>(primBounds.size());
+  bvh.order.resize(n);
+  for (int32_t i = 0; i < n; ++i) bvh.order[i] = i;
+  std::vector<Point3> centroid(n);
+  for (int32_t i = 0; i < n; ++i) centroid[i] = Centroid(primBounds[i]);
+  bvh.nodes.reserve(n > 0 ? 2 * n : 1);
+  bvh.nodes.push_back(BvhNode{});
+  std::vector<Task> stack{{0, 0, n, 1}};
+  while (!stack.empty()) {
+    Task task = stack.back();
+    stack.pop_back();
+    bvh.depth = std::max(bvh.depth, task.depth);
+    Bounds3 box, cbox;
+    for (int32_t i = task.begin; i < task.end; ++i) {
+      box.Grow(primBounds[bvh.order[i]]);
+      cbox.Grow(centroid[bvh.order[i]]);
+    }
+    BvhNode& node = bvh.nodes[task.node];
+    for (int k = 0; k < 3; ++k) {
+      node.bounds[k] = box.Empty() ? 0 : box.lo[k];
+      node.bounds[3 + k] = box.Empty() ? -1 : box.hi[k];
+    }
+    const int32_t count = task.end - task.begin;
+    auto makeLeaf = [&]() {
+      BvhNode& leaf = bvh.nodes[task.node];
+      leaf.first = task.begin;
+      leaf.count = count;
+    };
+    if (count <= 2) { makeLeaf(); continue; }
+    // Choose the split: the bin boundary with the lowest SAH cost over the three axes.
+    double bestCost = 1e308;
+    int bestAxis = -1, bestBin = -1;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double extent = cbox.hi[axis] - cbox.lo[axis];
+      if (!(extent > 0)) continue;
+      std::array<Bounds3, kBins> bins;
+      std::array<int32_t, kBins> binCount{};
+      const double scale = kBins / extent;
+      for (int32_t i = task.begin; i < task.end; ++i) {
+        const int32_t p = bvh.order[i];
+        int b = std::min(kBins - 1, static_cast<int>((centroid[p][axis] - cbox.lo[axis]) * scale));
+        bins[b].Grow(primBounds[p]);
+        ++binCount[b];
+      }
+      std::array<double, kBins> leftArea{};
+      std::array<int32_t, kBins> leftCount{};
+      Bounds3 acc;
+      int32_t cnt = 0;
+      for (int b = 0; b < kBins - 1; ++b) {
+        acc.Grow(bins[b]);
+        cnt += binCount[b];
+        leftArea[b] = acc.HalfArea();
+        leftCount[b] = cnt;
+      }
+      acc = Bounds3{};
+      cnt = 0;
+      for (int b = kBins - 1; b > 0; --b) {
+        acc.Grow(bins[b]);
+        cnt += binCount[b];
+        if (leftCount[b - 1] == 0 || cnt == 0) continue;
+        const double cost = leftArea[b - 1] * leftCount[b - 1] + acc.HalfArea() * cnt;
+        if (cost < bestCost) { bestCost = cost; bestAxis = axis; bestBin = b; }
+      }
+    }
+    const double leafCost = kTriangleCost * count * box.HalfArea();
+    const double splitCost = kTraversalCost * box.HalfArea() + kTriangleCost * bestCost;
+    int32_t mid;
+    if (task.depth >= kMedianDepth && count > maxLeaf) {
+      // Deep, skewed trees: median splits from here keep the depth (and traversal stack) bounded.
+      mid = task.begin + count / 2;
+      const int axis = MaxDimension(cbox.hi - cbox.lo);
+      std::nth_element(bvh.order.data() + task.begin, bvh.order.data() + mid, bvh.order.data() + task.end,
+                       [&](int32_t a, int32_t b) { return centroid[a][axis] < centroid[b][axis]; });
+    } else if (bestAxis < 0 || (count <= maxLeaf && splitCost >= leafCost)) {
+      if (count <= maxLeaf || bestAxis >= 0) { makeLeaf(); continue; }
+      // All centroids coincide: split the list in halves to bound leaf size.
+      mid = task.begin + count / 2;
+    } else {
+      const double scale = kBins / (cbox.hi[bestAxis] - cbox.lo[bestAxis]);
+      const double lo = cbox.lo[bestAxis];
+      auto* it = std::partition(bvh.order.data() + task.begin, bvh.order.data() + task.end, [&](int32_t p) {
+        int b = std::min(kBins - 1, static_cast<int>((centroid[p][bestAxis] - lo) * scale));
+        return b < bestBin;
+      });
+      mid = static_cast<int32_t>(it - bvh.order.data());
+      if (mid == task.begin || mid == task.end) mid = task.begin + count / 2;
+    }
+    const int32_t left = static_cast<int32_t>(bvh.nodes.size());
+    bvh.nodes.push_back(BvhNode{});
+    bvh.nodes.push_back(BvhNode{});
+    bvh.nodes[task.node].first = left;
+    bvh.nodes[task.node].count = 0;
+    stack.push_back({left + 1, mid, task.end, task.depth + 1});
+    stack.push_back({left, task.begin, mid, task.depth + 1});
+  }
+  return bvh;
+}
+
+}  // namespace appel

@@ -1,0 +1,330 @@
+// Watertight ray casting in double precision: first-hit, any-hit (shadow) and hit-count queries over the BVH.
+#include "appel/raycast.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "appel/predicates.h"
+
+namespace appel {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kMaxStack = 256;
+
+// Exact sign of an edge function value v = p*q - r*s computed as fl(fl(p*q) - fl(r*s)).
+inline int EdgeSign(double v, double pq, double rs, double p, double q, double r, double s) {
+  const double bound = Gamma(3) * (std::fabs(pq) + std::fabs(rs));
+  if (v > bound) return 1;
+  if (v < -bound) return -1;
+  return SignOfDifferenceOfProducts(p, q, r, s);
+}
+
+// Tie-break for a zero edge function: the ray is perturbed symbolically by (eps, eps^2) in the sheared
+// plane; the triangle owns the edge F->T when the perturbed ray passes on its interior side. The two
+// triangles sharing an edge traverse it in opposite directions, so exactly one owns it; around a
+// vertex exactly one triangle of a fan that covers it owns it. s is the sign of the edge functions
+// inside the triangle (s > 0: interior to the right of each directed edge).
+inline bool OwnsEdge(double fx, double fy, double tx, double ty, int s) {
+  const double o = s > 0 ? -1.0 : 1.0;
+  const double ex = (tx - fx) * o, ey = (ty - fy) * o;
+  return ey < 0 || (ey == 0 && ex > 0);
+}
+
+__attribute__((always_inline)) inline bool BoxHit(const BvhNode& n, const ShearedRay& r, double tMax, double* tNear) {
+  constexpr double kGrow = 1 + 2 * Gamma(3);  // Ize 2013: robust slab test in floating point
+  const double* b = n.bounds;
+  const double txn = (b[3 * r.negX] - r.o.x) * r.invD.x;
+  const double txf = (b[3 - 3 * r.negX] - r.o.x) * r.invD.x * kGrow;
+  const double tyn = (b[1 + 3 * r.negY] - r.o.y) * r.invD.y;
+  const double tyf = (b[4 - 3 * r.negY] - r.o.y) * r.invD.y * kGrow;
+  const double tzn = (b[2 + 3 * r.negZ] - r.o.z) * r.invD.z;
+  const double tzf = (b[5 - 3 * r.negZ] - r.o.z) * r.invD.z * kGrow;
+  // NaN (origin on a slab plane of a zero direction component) leaves the interval unchanged.
+  double tn = 0, tf = tMax;
+  tn = txn > tn ? txn : tn;
+  tn = tyn > tn ? tyn : tn;
+  tn = tzn > tn ? tzn : tn;
+  tf = txf < tf ? txf : tf;
+  tf = tyf < tf ? tyf : tf;
+  tf = tzf < tf ? tzf : tf;
+  *tNear = tn;
+  return tn <= tf;
+}
+
+}  // namespace
+
+ShearedRay::ShearedRay(const Point3& origin, const Vector3& dir) : o(origin), d(dir) {
+  invD = {1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
+  negX = std::signbit(invD.x);
+  negY = std::signbit(invD.y);
+  negZ = std::signbit(invD.z);
+  kz = MaxDimension(Abs(d));
+  kx = (kz + 1) % 3;
+  ky = (kx + 1) % 3;
+  if (d[kz] < 0) std::swap(kx, ky);  // keep the winding
+  sx = d[kx] / d[kz];
+  sy = d[ky] / d[kz];
+  sz = 1.0 / d[kz];
+}
+
+namespace {
+
+inline double Max3(double a, double b, double c) {
+  const double m = a > b ? a : b;
+  return m > c ? m : c;
+}
+
+__attribute__((always_inline)) inline bool HitTriangle(const ShearedRay& r, const Point3& p0, const Point3& p1,
+                                                       const Point3& p2, double tMax, RayHit* hit) {
+  // Translate to the ray origin, permute and shear so the ray runs along +z from (0,0,0) (WBW 2013).
+  const Vector3 A = p0 - r.o, B = p1 - r.o, C = p2 - r.o;
+  const double ax = A[r.kx] - r.sx * A[r.kz], ay = A[r.ky] - r.sy * A[r.kz];
+  const double bx = B[r.kx] - r.sx * B[r.kz], by = B[r.ky] - r.sy * B[r.kz];
+  const double cx = C[r.kx] - r.sx * C[r.kz], cy = C[r.ky] - r.sy * C[r.kz];
+  // 2D edge functions; their signs decide, exactly.
+  const double u1 = cx * by, u2 = cy * bx, v1 = ax * cy, v2 = ay * cx, w1 = bx * ay, w2 = by * ax;
+  double U = u1 - u2, V = v1 - v2, W = w1 - w2;
+  int sU = (U > 0) - (U < 0), sV = (V > 0) - (V < 0), sW = (W > 0) - (W < 0);
+  if ((sU < 0 || sV < 0 || sW < 0) && (sU > 0 || sV > 0 || sW > 0)) {
+    // Reject early only when the mixed signs are certain.
+    const double gu = Gamma(3) * (std::fabs(u1) + std::fabs(u2)), gv = Gamma(3) * (std::fabs(v1) + std::fabs(v2)),
+                 gw = Gamma(3) * (std::fabs(w1) + std::fabs(w2));
+    const bool certain = std::fabs(U) > gu && std::fabs(V) > gv && std::fabs(W) > gw;
+    if (certain) return false;
+  }
+  sU = EdgeSign(U, u1, u2, cx, by, cy, bx);
+  sV = EdgeSign(V, v1, v2, ax, cy, ay, cx);
+  sW = EdgeSign(W, w1, w2, bx, ay, by, ax);
+  if ((sU < 0 || sV < 0 || sW < 0) && (sU > 0 || sV > 0 || sW > 0)) return false;
+  const int s = sU != 0 ? sU : (sV != 0 ? sV : sW);
+  if (s == 0) return false;  // the triangle is seen edge-on
+  // Fixed tie-break on edges and vertices the ray passes exactly through.
+  if (sU == 0 && !OwnsEdge(bx, by, cx, cy, s)) return false;  // edge B->C
+  if (sV == 0 && !OwnsEdge(cx, cy, ax, ay, s)) return false;  // edge C->A
+  if (sW == 0 && !OwnsEdge(ax, ay, bx, by, s)) return false;  // edge A->B
+  if (sU * U <= 0) U = 0;
+  if (sV * V <= 0) V = 0;
+  if (sW * W <= 0) W = 0;
+  const double det = U + V + W;
+  if (det == 0) return false;
+  // Scaled hit distance, compared without dividing; then the rounding-error bound of t (pbrt-v4).
+  const double az = r.sz * A[r.kz], bz = r.sz * B[r.kz], cz = r.sz * C[r.kz];
+  const double T = U * az + V * bz + W * cz;
+  if (det < 0 && (T >= 0 || T < tMax * det)) return false;
+  if (det > 0 && (T <= 0 || T > tMax * det)) return false;
+  const double invDet = 1.0 / det;
+  const double t = T * invDet;
+  if (!(t < tMax)) return false;
+  const double maxZt = Max3(std::fabs(az), std::fabs(bz), std::fabs(cz));
+  const double maxXt = Max3(std::fabs(ax), std::fabs(bx), std::fabs(cx));
+  const double maxYt = Max3(std::fabs(ay), std::fabs(by), std::fabs(cy));
+  const double deltaZ = Gamma(3) * maxZt;
+  const double deltaX = Gamma(5) * (maxXt + maxZt), deltaY = Gamma(5) * (maxYt + maxZt);
+  const double deltaE = 2 * (Gamma(2) * maxXt * maxYt + deltaY * maxXt + deltaX * maxYt);
+  const double maxE = Max3(std::fabs(U), std::fabs(V), std::fabs(W));
+  const double deltaT = 3 * (Gamma(3) * maxE * maxZt + deltaE * maxZt + deltaZ * maxE) * std::fabs(invDet);
+  if (t <= deltaT) return false;
+  hit->t = t;
+  hit->b0 = U * invDet;
+  hit->b1 = V * invDet;
+  hit->b2 = W * invDet;
+  return true;
+}
+
+}  // namespace
+
+bool IntersectTriangle(const ShearedRay& r, const Point3& p0, const Point3& p1, const Point3& p2, double tMax,
+                       RayHit* hit) {
+  return HitTriangle(r, p0, p1, p2, tMax, hit);
+}
+
+Vector3 HitPointError(const TriangleRecord& tri, double b0, double b1, double b2) {
+  const Vector3 s = Abs(tri.p0 * b0) + Abs(tri.p1 * b1) + Abs(tri.p2 * b2);
+  return s * Gamma(7);
+}
+
+Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n, const Vector3& w) {
+  const double dist = Dot(Abs(n), pError);
+  Vector3 offset = n * dist;
+  if (Dot(w, n) < 0) offset = -offset;
+  Point3 po = p + offset;
+  for (int i = 0; i < 3; ++i) {
+    if (offset[i] > 0) po[i] = std::nextafter(po[i], kInf);
+    else if (offset[i] < 0) po[i] = std::nextafter(po[i], -kInf);
+  }
+  return po;
+}
+
+Status RayScene::Build(const double* vertices, size_t nv, const int32_t* triangles, const int32_t* triFace,
+                       size_t nt) {
+  for (size_t i = 0; i < 3 * nv; ++i)
+    if (!std::isfinite(vertices[i])) return Status::NonFiniteVertex;
+  int32_t maxFace = -1;
+  for (size_t i = 0; i < nt; ++i) {
+    for (int k = 0; k < 3; ++k)
+      if (triangles[3 * i + k] < 0 || static_cast<size_t>(triangles[3 * i + k]) >= nv) return Status::BadIndex;
+    if (triFace[i] < 0) return Status::BadIndex;
+    maxFace = std::max(maxFace, triFace[i]);
+  }
+  auto V = [&](int32_t k) { return Point3(vertices[3 * k], vertices[3 * k + 1], vertices[3 * k + 2]); };
+  std::vector<Bounds3> boxes(nt);
+  faceNormal_.assign(static_cast<size_t>(maxFace + 1), Vector3());
+  for (size_t i = 0; i < nt; ++i) {
+    const Point3 a = V(triangles[3 * i]), b = V(triangles[3 * i + 1]), c = V(triangles[3 * i + 2]);
+    boxes[i].Grow(a);
+    boxes[i].Grow(b);
+    boxes[i].Grow(c);
+    faceNormal_[triFace[i]] = faceNormal_[triFace[i]] + Cross(b - a, c - a);
+  }
+  for (auto& n : faceNormal_) {
+    const double len = Length(n);
+    if (len > 0) n = n / len;
+  }
+  bvh_ = BuildBvh(boxes);
+  tris_.resize(nt);
+  for (size_t k = 0; k < nt; ++k) {
+    const int32_t i = bvh_.order[k];
+    tris_[k] = TriangleRecord{V(triangles[3 * i]), V(triangles[3 * i + 1]), V(triangles[3 * i + 2]), triFace[i], i};
+  }
+  return Status::Ok;
+}
+
+template <typename Visitor>
+void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) const {
+  if (tris_.empty()) return;
+  struct Entry { int32_t node; double tNear; };
+  Entry stack[kMaxStack];
+  int sp = 0;
+  double tRoot;
+  if (!BoxHit(bvh_.nodes[0], ray, tMax, &tRoot)) return;
+  int32_t idx = 0;
+  const BvhNode* nodes = bvh_.nodes.data();
+  for (;;) {
+    const BvhNode& node = nodes[idx];
+    if (node.count > 0) {
+      for (int32_t k = node.first; k < node.first + node.count; ++k)
+        if (visit(tris_[k], tMax)) return;
+    } else {
+      double t0, t1;
+      const bool h0 = BoxHit(nodes[node.first], ray, tMax, &t0);
+      const bool h1 = BoxHit(nodes[node.first + 1], ray, tMax, &t1);
+      if (h0 && h1) {
+        if (t0 <= t1) { stack[sp++] = {node.first + 1, t1}; idx = node.first; }
+        else { stack[sp++] = {node.first, t0}; idx = node.first + 1; }
+        continue;
+      }
+      if (h0) { idx = node.first; continue; }
+      if (h1) { idx = node.first + 1; continue; }
+    }
+    // Pop the next node that may still hold a hit closer than tMax.
+    for (;;) {
+      if (sp == 0) return;
+      const Entry e = stack[--sp];
+      if (e.tNear <= tMax) { idx = e.node; break; }
+    }
+  }
+}
+
+bool RayScene::Intersect(const Point3& o, const Vector3& d, double tMax, RayHit* hit) const {
+  const ShearedRay ray(o, d);
+  bool found = false;
+  Traverse(ray, tMax, [&](const TriangleRecord& tri, double& tm) {
+    RayHit h;
+    if (HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) {
+      tm = h.t;
+      h.slot = static_cast<int32_t>(&tri - tris_.data());
+      h.tri = tri.tri;
+      h.face = tri.face;
+      *hit = h;
+      found = true;
+    }
+    return false;
+  });
+  return found;
+}
+
+bool RayScene::Occluded(const Point3& o, const Vector3& d, double tMax, int32_t excludeA, int32_t excludeB) const {
+  const ShearedRay ray(o, d);
+  bool blocked = false;
+  Traverse(ray, tMax, [&](const TriangleRecord& tri, double& tm) {
+    if (tri.face == excludeA || tri.face == excludeB) return false;
+    RayHit h;
+    if (HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) { blocked = true; return true; }
+    return false;
+  });
+  return blocked;
+}
+
+int32_t RayScene::CountHits(const Point3& o, const Vector3& d, double tMax) const {
+  const ShearedRay ray(o, d);
+  int32_t count = 0;
+  Traverse(ray, tMax, [&](const TriangleRecord& tri, double& tm) {
+    RayHit h;
+    if (HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) ++count;
+    return false;
+  });
+  return count;
+}
+
+void RayScene::IntersectBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
+                              int32_t* face, int32_t* tri, double* t, double* point, double* pError) const {
+  const int64_t count = static_cast<int64_t>(n);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(std::max(1, threads))
+  for (int64_t i = 0; i < count; ++i) {
+    const Point3 org(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
+    const Vector3 dir(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+    RayHit h;
+    if (Intersect(org, dir, tMax ? tMax[i] : kInf, &h)) {
+      const TriangleRecord& rec = tris_[h.slot];
+      const Point3 p = rec.p0 * h.b0 + rec.p1 * h.b1 + rec.p2 * h.b2;
+      const Vector3 e = HitPointError(rec, h.b0, h.b1, h.b2);
+      face[i] = rec.face;
+      tri[i] = rec.tri;
+      t[i] = h.t;
+      for (int k = 0; k < 3; ++k) { point[3 * i + k] = p[k]; pError[3 * i + k] = e[k]; }
+    } else {
+      face[i] = -1;
+      tri[i] = -1;
+      t[i] = kInf;
+      for (int k = 0; k < 3; ++k) { point[3 * i + k] = std::nan(""); pError[3 * i + k] = 0; }
+    }
+  }
+}
+
+void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, const int32_t* exclude,
+                             int excludeCols, const double* pError, size_t n, int threads, uint8_t* out) const {
+  const int64_t count = static_cast<int64_t>(n);
+  const int32_t nFaces = FaceCount();
+#pragma omp parallel for schedule(dynamic, 256) num_threads(std::max(1, threads))
+  for (int64_t i = 0; i < count; ++i) {
+    const Point3 p(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
+    const Vector3 v(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+    const int32_t exA = excludeCols > 0 ? exclude[excludeCols * i] : -1;
+    const int32_t exB = excludeCols > 1 ? exclude[excludeCols * i + 1] : -1;
+    const Vector3 w = toTarget ? v - p : v;
+    Point3 start = p;
+    if (exA >= 0 && exA < nFaces) {
+      const Vector3 err = pError ? Vector3(pError[3 * i], pError[3 * i + 1], pError[3 * i + 2]) : Abs(p) * Gamma(7);
+      start = OffsetRayOrigin(p, err, faceNormal_[exA], w);
+    }
+    const Vector3 dir = toTarget ? v - start : v;
+    out[i] = Occluded(start, dir, toTarget ? 1.0 : kInf, exA, exB) ? 1 : 0;
+  }
+}
+
+void RayScene::CountHitsBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
+                              int32_t* out) const {
+  const int64_t count = static_cast<int64_t>(n);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(std::max(1, threads))
+  for (int64_t i = 0; i < count; ++i) {
+    const Point3 org(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
+    const Vector3 dir(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+    out[i] = CountHits(org, dir, tMax ? tMax[i] : kInf);
+  }
+}
+
+}  // namespace appel
