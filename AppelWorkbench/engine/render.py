@@ -21,6 +21,8 @@ from .tone import ToneSettings
 # Method name -> module (relative to engine) holding run(ctx). Each issue adds its row.
 METHODS = {
     "wireframe": ".wireframe",
+    "points": ".points",
+    "light-rays": ".lightrays",
 }
 
 

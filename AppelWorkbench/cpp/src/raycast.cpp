@@ -129,6 +129,7 @@ __attribute__((always_inline)) inline bool HitTriangle(const ShearedRay& r, cons
   const double deltaT = 3 * (Gamma(3) * maxE * maxZt + deltaE * maxZt + deltaZ * maxE) * std::fabs(invDet);
   if (t <= deltaT) return false;
   hit->t = t;
+  hit->tErr = deltaT;
   hit->b0 = U * invDet;
   hit->b1 = V * invDet;
   hit->b2 = W * invDet;
@@ -232,18 +233,30 @@ void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) co
 bool RayScene::Intersect(const Point3& o, const Vector3& d, double tMax, RayHit* hit) const {
   const ShearedRay ray(o, d);
   bool found = false;
+  RayHit best;
   Traverse(ray, tMax, [&](const TriangleRecord& tri, double& tm) {
     RayHit h;
-    if (HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) {
-      tm = h.t;
+    if (!HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) return false;
+    h.front = Dot(Cross(tri.p1 - tri.p0, tri.p2 - tri.p0), d) < 0;
+    bool take = !found;
+    if (found) {
+      const double tol = h.tErr + best.tErr;
+      if (h.t < best.t - tol) take = true;
+      else if (h.t <= best.t + tol) take = (h.front && !best.front) || (h.front == best.front && h.t < best.t);
+    }
+    if (take) {
       h.slot = static_cast<int32_t>(&tri - tris_.data());
       h.tri = tri.tri;
       h.face = tri.face;
-      *hit = h;
+      best = h;
       found = true;
+      // Keep looking just past the hit for a coincident front face (the tie above).
+      const double reach = best.t + 2 * best.tErr;
+      tm = reach < tMax ? reach : tMax;
     }
     return false;
   });
+  if (found) *hit = best;
   return found;
 }
 

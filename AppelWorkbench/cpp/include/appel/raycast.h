@@ -21,6 +21,8 @@ struct TriangleRecord {
 struct RayHit {
   int32_t tri = -1, face = -1, slot = -1;  // slot: position in the leaf-ordered triangle list
   double t = 0, b0 = 0, b1 = 0, b2 = 0;
+  double tErr = 0;     // rounding-error bound of t
+  bool front = false;  // the ray meets the triangle's front (counter-clockwise) side
 };
 
 /// Ray precomputation of the watertight test (Woop, Benthin & Wald 2013): the axis permutation that
@@ -55,6 +57,8 @@ class RayScene {
   /// vertices (nv*3), triangles (nt*3) indices, triFace (nt) face id per triangle (>= 0).
   Status Build(const double* vertices, size_t nv, const int32_t* triangles, const int32_t* triFace, size_t nt);
 
+  /// The nearest hit before tMax. Hits whose t agree within their error bounds (a ray through an edge
+  /// where a front and a back face meet, i.e. a contour) resolve to the front-facing one.
   bool Intersect(const Point3& o, const Vector3& d, double tMax, RayHit* hit) const;
   /// Any hit before tMax on a face other than excludeA / excludeB (-1 = none).
   bool Occluded(const Point3& o, const Vector3& d, double tMax, int32_t excludeA, int32_t excludeB) const;

@@ -1,0 +1,98 @@
+"""Method "points": Appel's point-by-point shading (Fig. 6, steps 1-4) with eq. 1-6, outlines over the tone.
+
+One eye ray per roster spot (staggered rows), the first plane pierced, one shadow ray per light from
+the piercing point; the spot's symbol size from engine/shading.py. Perspective and orthographic.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .drawing import LAYER_OUTLINE, LAYER_SHADOW
+from .halftone import roster
+from .raycast import RayScene
+from .raylines import front_facing_edges, visible_edge_segments
+from .shading import needs_shadow_rays, spot_lighting, spot_tone
+
+# Outline samples per symbol spacing along each drawn edge (eye-ray outline).
+OUTLINE_SAMPLES_PER_SPACING = 4
+
+
+def shade_roster(ctx, rays: RayScene):
+    """Steps 2-4 for every spot of the roster; returns the sites dict (xy, h, face, lit, point)."""
+    scene, camera, lights, st = ctx.scene, ctx.camera, ctx.lights, ctx.settings
+    # Step 1 is the picture range (ctx.pic_min/pic_max); step 2: the roster of spots in staggered rows.
+    with ctx.timed("points_roster"):
+        uv, _rows = roster(ctx.pic_min, ctx.pic_max, ctx.spacing_model)
+    # Step 3: the first plane each line of sight pierces; spots that meet no surface are P_np.
+    with ctx.timed("points_eye_rays"):
+        hits = rays.eye_hits(camera, uv)
+    on = hits.hit
+    faces = hits.face[on]
+    pts = hits.point[on]
+    # Step 4: is the piercing point hidden from each light, or is its face seen from its shadow side?
+    with ctx.timed("points_shadow_rays"):
+        lighting = spot_lighting(scene, camera, lights, faces, pts, ctx)
+        need = lighting.lit_side.copy()
+        for i in range(len(lights)):
+            if not needs_shadow_rays(ctx, i):
+                need[:, i] = False
+        blocked = rays.blocked_to_lights(pts, faces, lights, p_error=hits.p_error[on], need=need)
+    with ctx.timed("points_tone"):
+        h_on, lit_on = spot_tone(scene, lights, faces, lighting, blocked, st.tone, ctx)
+    S, L = len(uv), len(lights)
+    h = np.zeros(S)
+    lit = np.zeros((S, L), dtype=bool)
+    h[on] = h_on
+    lit[on] = lit_on
+    ctx.notes.append(f"points: {S} eye rays ({int(on.sum())} on a surface), {int(need.sum())} shadow rays")
+    return {"xy": uv, "h": h, "face": hits.face.astype(np.int64), "lit": lit}
+
+
+def outline_lines(ctx, rays: RayScene):
+    """Visible outline edges: the QI method's lines when present, else material lines from eye rays."""
+    scene, camera, st = ctx.scene, ctx.camera, ctx.settings
+    try:
+        from .visibility import visible_lines
+    except ImportError:
+        visible_lines = None
+    if visible_lines is not None and ctx.effect_on("hidden_lines"):
+        layers = visible_lines(scene, camera)
+        seg = layers.get(LAYER_OUTLINE)
+        ctx.lines[LAYER_OUTLINE] = np.zeros((0, 4)) if seg is None else np.asarray(seg, float).reshape(-1, 4)
+        ctx.notes.append("outline: exact hidden lines (QI)")
+        return
+    ids = scene.drawn_edges(tangent=st.tangent_edges)
+    if not ctx.effect_on("hidden_lines"):
+        ids = front_facing_edges(scene, camera, ids)
+    step = ctx.spacing_model / OUTLINE_SAMPLES_PER_SPACING
+    seg, eid = visible_edge_segments(scene, camera, rays, ids, step)
+    ctx.lines[LAYER_OUTLINE] = seg
+    ctx.line_attrs[LAYER_OUTLINE] = {"edge": eid}
+    ctx.notes.append(f"outline: visible material lines from eye rays, sampled every {step:.4g} model mm")
+
+
+def shadow_outline_lines(ctx):
+    """Outlines of cast shadows (Appel's Fig. 7) from engine/shadows.py when it is present."""
+    st = ctx.settings
+    if not st.shadow_outlines or not ctx.lights or not ctx.effect_on("shadow_outlines"):
+        return
+    try:
+        from .shadows import shadow_outlines
+    except ImportError:
+        ctx.notes.append("shadow outlines: engine/shadows.py is not available; tone only")
+        return
+    lights = [L for i, L in enumerate(ctx.lights) if ctx.effect_on("cast_shadows", i)]
+    if lights:
+        ctx.lines[LAYER_SHADOW] = shadow_outlines(ctx.scene, ctx.camera, lights, method=st.shadow_outlines,
+                                                  segment_length=st.segment_length)
+
+
+def run(ctx):
+    rays = RayScene.for_scene(ctx.scene, ctx.settings.threads)
+    if ctx.effect_on("tone"):
+        ctx.sites = shade_roster(ctx, rays)
+    with ctx.timed("points_outline"):
+        outline_lines(ctx, rays)
+    with ctx.timed("points_shadow_outlines"):
+        shadow_outline_lines(ctx)
