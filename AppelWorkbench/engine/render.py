@@ -47,7 +47,7 @@ class RenderSettings:
     seed: int = 1968
 
     def validated(self):
-        if self.method not in METHODS:
+        if self.method != "auto" and self.method not in METHODS:
             raise InputError(f"unknown method {self.method!r}; use one of: {', '.join(sorted(METHODS))}")
         if not (np.isfinite(self.spacing_mm) and self.spacing_mm > 0):
             raise InputError("--spacing must be a positive number of millimetres")
@@ -163,10 +163,18 @@ def render(scene: Scene, camera: Camera, lights=(), settings: RenderSettings = R
         if not isinstance(L, Light):
             raise InputError("lights must be Light objects")
     t0 = time.perf_counter()
+    if plan is None:
+        # Simulate only the effects the scene calls for (engine/plan.py, docs/effects.md).
+        from .plan import plan_effects
+        plan = plan_effects(scene, camera, lights, settings)
+    if settings.method == "auto":
+        settings = replace(settings, method=plan.method)
     pic_min, pic_max = picture_range(scene, camera)
     transform, w, h = fit_transform(pic_min, pic_max, settings.scale, settings.margin_mm, settings.fit_to_mm)
     ctx = RenderContext(scene, camera, lights, settings, pic_min, pic_max,
                         spacing_model=settings.spacing_mm / transform.scale, transform=transform, plan=plan)
+    ctx.timings["plan"] = getattr(plan, "time_s", 0.0)
+    ctx.notes.extend(getattr(plan, "notes", ()))
     module = importlib.import_module(METHODS[settings.method], __package__)
     with ctx.timed("method_total"):
         module.run(ctx)

@@ -1,0 +1,268 @@
+"""Cheap proofs, before any ray is cast, that nothing can hide anything from a viewpoint (eye or light).
+
+A viewpoint is the eye (hidden lines) or a light (shadows). A surface point facing the viewpoint can be
+hidden from it only by a surface of its own object (never, if the object is a convex solid or a flat
+sheet) or by another object (never, if the objects' outlines as seen from the viewpoint are disjoint).
+These are the planner's facts (docs/effects.md). Every yes is exact or holds with a margin far above
+rounding; when in doubt the answer is "may be hidden", so a skip is never unsafe.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .core import orient3d
+from .scene import KIND_SHEET, KIND_SOLID, Scene
+
+# A face is "grazed" by a viewpoint when the viewpoint lies this close (relative to the scene size)
+# to the face's plane; the facing test of the shading methods may then fall either way, so no proof.
+GRAZE_REL = 1e-9
+# Convexity up to rounding: violations within this fraction of the object's size, and then lights and
+# eyes must stay GRAZE_ROUNDED (radians) off every face plane, far above the folds rounding can make.
+ROUNDING_REL = 1e-12
+GRAZE_ROUNDED = 1e-7
+# Separation margin between outlines seen from a viewpoint, relative to the outline extents.
+SEPARATION_REL = 1e-9
+# Work budget of the exact convexity test (predicate evaluations per object).
+CONVEXITY_BUDGET = 5e7
+_CHUNK = 200_000
+
+
+@dataclass(frozen=True)
+class Viewpoint:
+    """Either a point (perspective eye, point light) or a direction toward it (orthographic, distant)."""
+
+    point: tuple | None = None
+    direction: tuple | None = None
+
+    @staticmethod
+    def of_camera(camera):
+        if camera.is_perspective:
+            return Viewpoint(point=tuple(camera.eye))
+        return Viewpoint(direction=tuple(camera.view_dir))
+
+    @staticmethod
+    def of_light(light):
+        if light.is_point:
+            return Viewpoint(point=tuple(light.position))
+        return Viewpoint(direction=tuple(light.direction))
+
+    def same_as(self, other, scale):
+        """True when both viewpoints coincide within GRAZE_REL of the scene size (the Wylie et al. case)."""
+        if (self.point is None) != (other.point is None):
+            return False
+        if self.point is not None:
+            return float(np.linalg.norm(np.subtract(self.point, other.point))) <= GRAZE_REL * scale
+        return float(np.linalg.norm(np.subtract(self.direction, other.direction))) <= GRAZE_REL
+
+
+def object_faces(scene: Scene, obj: int):
+    return np.nonzero(scene.face_object == obj)[0]
+
+
+def object_vertices(scene: Scene, obj: int):
+    faces = object_faces(scene, obj)
+    tris = scene.triangles[np.isin(scene.tri_face, faces)]
+    return np.unique(tris) if len(tris) else np.zeros(0, int)
+
+
+def _oriented_triangles(scene: Scene, faces):
+    """Triangles of the given faces, wound counter-clockwise seen from the face normal's side."""
+    sel = np.isin(scene.tri_face, faces)
+    t = scene.triangles[sel].astype(np.int64)
+    tf = scene.tri_face[sel]
+    v = scene.vertices
+    n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+    flip = np.einsum("ij,ij->i", n, scene.face_normal[tf]) < 0
+    t[flip] = t[flip][:, [0, 2, 1]]
+    return t, tf
+
+
+def _signs_against(scene: Scene, tris, verts, budget):
+    """Exact orient3d signs of every vertex against every triangle, as rows (T, V); None if over budget.
+
+    Shewchuk's sign: positive when the vertex lies on the side opposite the triangle's
+    counter-clockwise normal (inside a solid whose triangles wind outward).
+    """
+    T, V = len(tris), len(verts)
+    if T * V > budget:
+        return None
+    v = scene.vertices
+    out = np.empty((T, V), np.int8)
+    step = max(1, _CHUNK // max(V, 1))
+    for s in range(0, T, step):
+        t = tris[s:s + step]
+        k = len(t)
+        a = np.repeat(v[t[:, 0]], V, axis=0)
+        b = np.repeat(v[t[:, 1]], V, axis=0)
+        c = np.repeat(v[t[:, 2]], V, axis=0)
+        d = np.tile(v[verts], (k, 1))
+        out[s:s + k] = np.asarray(orient3d(a, b, c, d)).reshape(k, V)
+    return out
+
+
+def is_closed(scene: Scene, obj: int) -> bool:
+    """Every edge of the object's faces has exactly two faces of this object (a closed shell)."""
+    faces = set(object_faces(scene, obj).tolist())
+    counts = np.diff(scene.edge_face_start)
+    for e in range(scene.n_edges):
+        fs = scene.faces_of_edge(e)
+        mine = [f for f in fs if int(f) in faces]
+        if mine and (len(mine) != 2 or counts[e] != 2):
+            return False
+    return True
+
+
+def self_hiding_free(scene: Scene, obj: int):
+    """(level, why): level "exact" when no point of the object can be hidden by the object itself from
+    a viewpoint it faces, by exact predicates: a closed convex solid (every vertex on or behind every
+    face's plane, each face exactly planar) or an exactly flat sheet; "rounding" when that holds up to
+    ROUNDING_REL of the object's size (the float coordinates of a convex solid, e.g. a meshed sphere,
+    fold by rounding); None when the object may hide itself."""
+    o = scene.objects[obj]
+    faces = object_faces(scene, obj)
+    if len(faces) == 0:
+        return "exact", "empty object"
+    verts = object_vertices(scene, obj)
+    tris, tri_face = _oriented_triangles(scene, faces)
+    if o.kind == KIND_SHEET:
+        tris, tri_face = tris[:1], tri_face[:1]
+        on_face = np.zeros((1, len(verts)), bool)
+        what = "flat sheet"
+    elif o.kind != KIND_SOLID or not is_closed(scene, obj):
+        return None, f"{o.name} is not a closed solid"
+    else:
+        # Vertices of a face itself must lie on each of its triangles' planes (an exactly planar face).
+        on_face = np.zeros((len(tris), len(verts)), bool)
+        pos = {int(g): k for k, g in enumerate(verts)}
+        for f in faces:
+            idx = [pos[int(g)] for loop in scene.face_loops(f) for g in loop if int(g) in pos]
+            on_face[np.ix_(tri_face == f, idx)] = True
+        what = "convex solid"
+    signs = _signs_against(scene, tris, verts, CONVEXITY_BUDGET)
+    if signs is None:
+        return None, f"{o.name} is too large to prove convex cheaply"
+    # Exact: planar faces and no vertex in front of any face plane (Shewchuk's orient3d < 0 = in front);
+    # a sheet: every vertex on the plane of its first triangle.
+    bad = (signs != 0) if o.kind == KIND_SHEET else ((on_face & (signs != 0)) | (~on_face & (signs < 0)))
+    if not np.any(bad):
+        return "exact", f"{o.name} is a {what} (exact test)"
+    # Up to rounding: every violation lies within ROUNDING_REL of the object's size from the plane.
+    v = scene.vertices
+    ti, vi = np.nonzero(bad)
+    t = tris[ti]
+    n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    dist = np.abs(np.einsum("ij,ij->i", n, v[verts[vi]] - v[t[:, 0]]))
+    size = float(np.ptp(v[verts], axis=0).max()) or 1.0
+    if np.all(dist <= ROUNDING_REL * size):
+        return "rounding", f"{o.name} is a {what} up to rounding ({ROUNDING_REL:g} of its size)"
+    return None, f"{o.name} is not a {what}"
+
+
+def grazed_faces(scene: Scene, view: Viewpoint, margin=GRAZE_REL, faces=None):
+    """Faces whose plane passes within margin (relative to the scene size) of a point viewpoint, or
+    within margin (radians) of parallel to a direction, exact zeros of a direction excepted (those the
+    facing test reads as "not facing" every time): there the facing test has no sound sign."""
+    faces = np.arange(scene.n_faces) if faces is None else np.asarray(faces, int)
+    n = scene.face_normal[faces]
+    ok = np.any(n != 0, axis=1)
+    if view.point is not None:
+        d = n @ np.asarray(view.point, float) - scene.face_offset[faces]
+        g = np.abs(d) <= margin * max(2 * scene.radius(), 1e-300)
+    else:
+        d = n @ np.asarray(view.direction, float)
+        g = (np.abs(d) <= margin) & (d != 0)
+    return faces[g & ok]
+
+
+def _frame(u):
+    u = np.asarray(u, float)
+    a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(a, u)
+    x /= np.linalg.norm(x)
+    return x, np.cross(u, x)
+
+
+def project_from(scene: Scene, view: Viewpoint, verts):
+    """2D coordinates of vertices as seen from the viewpoint, or None when some vertex is not in front
+    of the viewpoint's horizon (the plane through a point viewpoint facing the scene centre)."""
+    p = scene.vertices[verts]
+    if view.direction is not None:
+        x, y = _frame(view.direction)
+        return np.stack([p @ x, p @ y], axis=1)
+    c = scene.center()
+    P = np.asarray(view.point, float)
+    u = c - P
+    nu = float(np.linalg.norm(u))
+    if nu == 0:
+        return None
+    u /= nu
+    q = p - P
+    depth = q @ u
+    if np.any(depth <= SEPARATION_REL * max(scene.radius(), 1e-300)):
+        return None
+    x, y = _frame(u)
+    return np.stack([(q @ x) / depth, (q @ y) / depth], axis=1)
+
+
+def convex_hull_2d(pts):
+    """Counter-clockwise convex hull (Andrew's monotone chain) of (N,2) points."""
+    pts = np.unique(np.asarray(pts, float), axis=0)
+    if len(pts) <= 2:
+        return pts
+
+    def half(points):
+        h = []
+        for p in points:
+            while len(h) >= 2 and ((h[-1][0] - h[-2][0]) * (p[1] - h[-2][1])
+                                   - (h[-1][1] - h[-2][1]) * (p[0] - h[-2][0])) <= 0:
+                h.pop()
+            h.append(p)
+        return h
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def _separated(ha, hb, margin):
+    """True when some edge of either convex hull has the whole other hull beyond it by > margin."""
+    for h, other in ((ha, hb), (hb, ha)):
+        if len(h) < 3:
+            continue
+        e = np.roll(h, -1, axis=0) - h
+        out = np.stack([e[:, 1], -e[:, 0]], axis=1)   # outward normals of a CCW polygon
+        out /= np.linalg.norm(out, axis=1, keepdims=True)
+        dist = np.einsum("kj,knj->kn", out, other[None, :, :] - h[:, None, :])
+        if np.any(np.all(dist > margin, axis=1)):
+            return True
+    lo_a, hi_a, lo_b, hi_b = ha.min(0), ha.max(0), hb.min(0), hb.max(0)
+    return bool(np.any(lo_a > hi_b + margin) or np.any(lo_b > hi_a + margin))
+
+
+def overlapping_pairs(scene: Scene, view: Viewpoint, objects=None):
+    """Pairs of objects whose outlines, seen from the viewpoint, may overlap; None when some object is
+    not in front of the viewpoint's horizon (then any pair may overlap)."""
+    objs = list(range(len(scene.objects))) if objects is None else list(objects)
+    hulls = {}
+    for o in objs:
+        verts = object_vertices(scene, o)
+        if len(verts) == 0:
+            continue
+        q = project_from(scene, view, verts)
+        if q is None:
+            return None
+        hulls[o] = convex_hull_2d(q)
+    if not hulls:
+        return []
+    extent = max(float(np.ptp(np.concatenate(list(hulls.values())), axis=0).max()), 1e-300)
+    margin = SEPARATION_REL * extent
+    keys = sorted(hulls)
+    pairs = []
+    for i, a in enumerate(keys):
+        for b in keys[i + 1:]:
+            if not _separated(hulls[a], hulls[b], margin):
+                pairs.append((a, b))
+    return pairs
