@@ -16,6 +16,7 @@ SUBCOMMANDS = {
     "batch": "AppelWorkbench.commands.batch",
     "bench": "AppelWorkbench.commands.bench",
     "demo": "AppelWorkbench.commands.demo",
+    "plan": "AppelWorkbench.commands.plan",
 }
 
 

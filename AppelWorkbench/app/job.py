@@ -79,7 +79,8 @@ def parse_light(text, point=False):
 # ---- TOML jobs -------------------------------------------------------------------------------------
 TOML_KEYS = {"input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
              "spacing", "scale", "method", "output", "name", "lines_json", "symbols_json", "symbol", "contrast",
-             "flight", "ftone", "hidden", "tangent_edges", "linear_deflection", "angular_deflection", "png"}
+             "flight", "ftone", "hidden", "tangent_edges", "linear_deflection", "angular_deflection", "png",
+             "force", "skip"}
 
 
 def read_toml(path):
@@ -125,7 +126,8 @@ def job_from_settings(d) -> Job:
                               spacing_mm=num("spacing", RenderSettings.spacing_mm), scale=num("scale"),
                               symbol=d.get("symbol") or RenderSettings.symbol, tone=tone,
                               hidden_lines=bool(d.get("hidden", False)),
-                              tangent_edges=bool(d.get("tangent_edges", False)))
+                              tangent_edges=bool(d.get("tangent_edges", False)),
+                              force=tuple(_as_list(d.get("force"))), skip=tuple(_as_list(d.get("skip"))))
     tess = Tessellation(linear=num("linear_deflection"), angular=num("angular_deflection", Tessellation.angular))
     if not d.get("input"):
         raise InputError("no input file; give a model (.FCStd, .step, .iges, .brep, .stl, .scad, .json)")

@@ -7,6 +7,12 @@ from ..engine.render import METHODS
 
 
 def add_arguments(p):
+    add_model_arguments(p)
+    add_output_arguments(p)
+
+
+def add_model_arguments(p):
+    """What to draw and how: input, view, lights, picture, effects, tessellation (shared with `plan`)."""
     p.add_argument("input", nargs="?", help="model file (.FCStd .step .stp .iges .igs .brep .brp .stl .scad .json)")
     p.add_argument("--job", metavar="FILE.toml", help="job file with the same settings (options given here win)")
     p.add_argument("--object", action="append", metavar="NAME", help="object of a FreeCAD document to draw "
@@ -23,7 +29,8 @@ def add_arguments(p):
                    help="distant light: direction toward it, intensity I (default 1); repeatable")
     g.add_argument("--point-light", action="append", metavar="X,Y,Z[@I]", help="point light; repeatable")
     g = p.add_argument_group("picture")
-    g.add_argument("--method", choices=sorted(METHODS), help="drawing method (default wireframe)")
+    g.add_argument("--method", choices=sorted(METHODS) + ["auto"],
+                   help="drawing method (default wireframe; auto: the planner picks the faster shading method)")
     g.add_argument("--spacing", type=float, metavar="MM", help="symbol spacing on the page in mm (default 2)")
     g.add_argument("--scale", type=float, metavar="S", help="page mm per model mm (default: fit an A4 page)")
     g.add_argument("--symbol", choices=list(SYMBOLS), help="halftone symbol (default plus)")
@@ -36,6 +43,14 @@ def add_arguments(p):
     g.add_argument("--linear-deflection", type=float, metavar="MM", help="mesher chord tolerance "
                    "(default 0.1%% of the model's size)")
     g.add_argument("--angular-deflection", type=float, metavar="RAD", help="mesher angle tolerance (default 0.3)")
+    g = p.add_argument_group("effects (docs/effects.md)")
+    g.add_argument("--force", action="append", metavar="EFFECT[:LIGHT]",
+                   help="simulate an effect the planner would skip (repeatable)")
+    g.add_argument("--skip", action="append", metavar="EFFECT[:LIGHT]",
+                   help="do not simulate an effect (repeatable; the drawing may change)")
+
+
+def add_output_arguments(p):
     g = p.add_argument_group("outputs")
     g.add_argument("-o", "--output", metavar="OUTDIR", help="folder for <name>.svg and <name>.png (default out)")
     g.add_argument("--name", help="stem of the output files (default: the input's)")
@@ -51,7 +66,8 @@ def settings_from_args(args):
     d = read_toml(args.job) if args.job else {}
     for key in ("input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
                 "method", "spacing", "scale", "symbol", "contrast", "flight", "ftone", "hidden", "tangent_edges",
-                "linear_deflection", "angular_deflection", "output", "name", "lines_json", "symbols_json", "png"):
+                "linear_deflection", "angular_deflection", "output", "name", "lines_json", "symbols_json", "png",
+                "force", "skip"):
         v = getattr(args, key, None)
         if v is not None:
             d[key] = v
@@ -69,6 +85,9 @@ def main(args):
     out = run_job(job)
     for path in out.written:
         print(path)
+    if out.result.plan is not None:
+        for line in out.result.plan.summary_lines():
+            print(f"plan: {line}")
     for note in out.result.notes + out.loaded.scene.warnings[:5]:
         print(f"note: {note}")
     return 0

@@ -59,6 +59,10 @@ def _light(i):
     return f"light {i}"
 
 
+def _no_symbols(f: SceneFacts):
+    return Verdict(False, "eq. 6 gives no symbol anywhere (see tone), so nothing it changes is drawn")
+
+
 def _dropped(f: SceneFacts, i):
     return Verdict(False, f"{_light(i)} is dropped (see extra_lights)", applicable=False)
 
@@ -96,6 +100,8 @@ def need_cast_shadows(f: SceneFacts, i):
         return _dropped(f, i)
     if not f.draws_tone:
         return _na_no_tone(f)
+    if f.all_symbols_zero:
+        return _no_symbols(f)
     if f.light_at_eye(i):
         return Verdict(False, f"{_light(i)} is at the eye (Wylie et al.): every spot the eye sees sees the light")
     if len(f.scene.objects) < 2:
@@ -116,6 +122,8 @@ def need_self_shadow(f: SceneFacts, i):
         return _dropped(f, i)
     if not f.draws_tone:
         return _na_no_tone(f)
+    if f.all_symbols_zero:
+        return _no_symbols(f)
     if f.light_at_eye(i):
         return Verdict(False, f"{_light(i)} is at the eye (Wylie et al.): every spot the eye sees sees the light")
     if f.self_hiders:
@@ -157,6 +165,8 @@ def need_falloff(f: SceneFacts, i):
         return Verdict(False, f"{_light(i)} is a distant light: no 1/D^2", applicable=False)
     if not f.draws_tone:
         return _na_no_tone(f)
+    if f.all_symbols_zero:
+        return _no_symbols(f)
     d_min, d_max, d_ref, dev = f.falloff_range(i)
     bound = f.falloff_bounds[i]
     half = 0.5 * f.tone_step
@@ -171,6 +181,8 @@ def need_falloff(f: SceneFacts, i):
 def need_surface_tones(f: SceneFacts, _):
     if not f.draws_tone:
         return _na_no_tone(f)
+    if f.all_symbols_zero:
+        return _no_symbols(f)
     ts = f.settings.tone
     if ts.flight == 1.0 and ts.ftone == 0.0 and bool((f.tones == 1.0).all()):
         return Verdict(False, "every tone is 1 with FLIGHT=1 and FTONE=0, so eq. 6 is the identity")
@@ -180,6 +192,8 @@ def need_surface_tones(f: SceneFacts, _):
 def need_extra_lights(f: SceneFacts, i):
     if f.line_only:
         return Verdict(False, f"the {f.method} method uses no light", applicable=False)
+    if f.draws_tone and f.all_symbols_zero and not f.lights_draw_lines:
+        return _no_symbols(f)
     s = f.shares[i]
     if i in f.dropped_lights:
         return Verdict(False, f"{_light(i)} carries {100 * s:.2g}% of the light, below one tone step "

@@ -12,7 +12,7 @@ import numpy as np
 
 from .drawing import fit_transform
 from .scene import KIND_SHEET, Scene
-from .unobstructed import (GRAZE_REL, GRAZE_ROUNDED, Viewpoint, grazed_faces, object_faces, overlapping_pairs,
+from .unobstructed import (GRAZE_REL, GRAZE_ROUNDED, Viewpoint, closed_objects, grazed_faces, object_label, object_faces, overlapping_pairs,
                            self_hiding_free)
 
 # Methods by what they draw (a method not listed draws lines only).
@@ -50,6 +50,11 @@ class SceneFacts:
     @property
     def draws_lines(self):
         return self.method not in ("light-rays",)
+
+    @property
+    def lights_draw_lines(self):
+        """The lights draw lines too: shadow outlines are requested."""
+        return self.settings.shadow_outlines is not None
 
     @property
     def line_only(self):
@@ -172,7 +177,8 @@ class SceneFacts:
     @cached_property
     def self_free(self):
         """Per object: (level "exact"/"rounding"/None, why)."""
-        return [self_hiding_free(self.scene, o) for o in range(len(self.scene.objects))]
+        closed = closed_objects(self.scene)
+        return [self_hiding_free(self.scene, o, bool(closed[o])) for o in range(len(self.scene.objects))]
 
     @cached_property
     def self_hiders(self):
@@ -242,7 +248,7 @@ class SceneFacts:
         return float(np.min(np.ptp(p, axis=0))) * self.scale
 
     def name(self, o):
-        return self.scene.objects[o].name
+        return object_label(self.scene, o)
 
     @cached_property
     def n_drawn_edges(self):

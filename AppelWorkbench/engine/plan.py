@@ -172,18 +172,18 @@ def plan_effects(scene, camera, lights, settings) -> Plan:
 
     # Lights first: every other per-light row of a dropped light is off, and the shares of eq. 3-4
     # (hence the falloff bounds) are over the kept lights.
-    light_rows = {}
+    light_rows, off = {}, set()
     for light in range(len(lights)):
         d, v = decide(BY_NAME["extra_lights"], light)
         light_rows[light] = d
         if not d.enabled and v.applicable:
+            off.add(light)
             notes.append(f"light {light} dropped: {d.reason}")
-    facts.off_lights = frozenset(i for i, d in light_rows.items() if not d.enabled)
+    if lights and len(off) == len(lights):
+        raise InputError("every light would be dropped; keep at least one (remove a --skip extra_lights)")
+    facts.off_lights = frozenset(off)
     decisions = []
     for eff in EFFECTS:
         for light in (range(len(lights)) if eff.per_light else [None]):
             decisions.append(light_rows[light] if eff.name == "extra_lights" else decide(eff, light)[0])
-    uses_lights = [d for d in decisions if d.name == "extra_lights" and BY_NAME["extra_lights"].need(facts, d.light).applicable]
-    if uses_lights and not any(d.enabled for d in uses_lights):
-        raise InputError("every light would be dropped; keep at least one (remove a --skip extra_lights)")
     return Plan(decisions, method, method_reason, costs, notes, facts, time.perf_counter() - t0)

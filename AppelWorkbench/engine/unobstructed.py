@@ -26,7 +26,7 @@ GRAZE_ROUNDED = 1e-7
 # Separation margin between outlines seen from a viewpoint, relative to the outline extents.
 SEPARATION_REL = 1e-9
 # Work budget of the exact convexity test (predicate evaluations per object).
-CONVEXITY_BUDGET = 5e7
+CONVEXITY_BUDGET = 2e7
 _CHUNK = 200_000
 
 
@@ -80,86 +80,111 @@ def _oriented_triangles(scene: Scene, faces):
     return t, tf
 
 
-def _signs_against(scene: Scene, tris, verts, budget):
-    """Exact orient3d signs of every vertex against every triangle, as rows (T, V); None if over budget.
-
-    Shewchuk's sign: positive when the vertex lies on the side opposite the triangle's
-    counter-clockwise normal (inside a solid whose triangles wind outward).
-    """
-    T, V = len(tris), len(verts)
-    if T * V > budget:
-        return None
-    v = scene.vertices
-    out = np.empty((T, V), np.int8)
-    step = max(1, _CHUNK // max(V, 1))
-    for s in range(0, T, step):
-        t = tris[s:s + step]
-        k = len(t)
-        a = np.repeat(v[t[:, 0]], V, axis=0)
-        b = np.repeat(v[t[:, 1]], V, axis=0)
-        c = np.repeat(v[t[:, 2]], V, axis=0)
-        d = np.tile(v[verts], (k, 1))
-        out[s:s + k] = np.asarray(orient3d(a, b, c, d)).reshape(k, V)
-    return out
-
-
-def is_closed(scene: Scene, obj: int) -> bool:
-    """Every edge of the object's faces has exactly two faces of this object (a closed shell)."""
-    faces = set(object_faces(scene, obj).tolist())
+def closed_objects(scene: Scene):
+    """(objects,) bool: every edge of the object's faces has exactly two faces, both of this object."""
+    n_obj = len(scene.objects)
+    ok = np.ones(n_obj, bool)
     counts = np.diff(scene.edge_face_start)
-    for e in range(scene.n_edges):
-        fs = scene.faces_of_edge(e)
-        mine = [f for f in fs if int(f) in faces]
-        if mine and (len(mine) != 2 or counts[e] != 2):
-            return False
-    return True
+    if len(counts) == 0:
+        return ok
+    obj_of = scene.face_object[scene.edge_faces]
+    edge_of = np.repeat(np.arange(len(counts)), counts)
+    two = counts == 2
+    first = scene.edge_face_start[:-1]
+    mixed = np.zeros(len(counts), bool)
+    mixed[two] = obj_of[first[two]] != obj_of[first[two] + 1]
+    bad_edge = ~two | mixed
+    ok[np.unique(obj_of[bad_edge[edge_of]])] = False
+    return ok
 
 
-def self_hiding_free(scene: Scene, obj: int):
+def _certain_orient_signs(v, tris, verts):
+    """(signs (k,V) int8, certain (k,V) bool, dist (k,V)): orient3d(a, b, c, p) signs from floats,
+    certain where the float value exceeds a generous rounding bound (32 eps |b-a||c-a|(|a|+|p|)); the
+    others go to the exact predicates. dist: float distances of the vertices from the planes."""
+    a, b, c = v[tris[:, 0]], v[tris[:, 1]], v[tris[:, 2]]
+    n = np.cross(b - a, c - a)
+    p = v[verts]
+    det = np.einsum("ij,ij->i", n, a)[:, None] - n @ p.T          # N.(a - p): Shewchuk's orient3d sign
+    ab_ac = np.linalg.norm(b - a, axis=1) * np.linalg.norm(c - a, axis=1)
+    bound = 32 * np.finfo(float).eps * ab_ac[:, None] * (np.linalg.norm(a, axis=1)[:, None]
+                                                         + np.linalg.norm(p, axis=1)[None, :])
+    certain = np.abs(det) > bound
+    dist = det / np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+    return np.sign(det).astype(np.int8), certain, dist
+
+
+def object_label(scene: Scene, obj: int):
+    """The object's name, with its index when several objects share the name."""
+    name = scene.objects[obj].name
+    if sum(1 for o in scene.objects if o.name == name) > 1:
+        return f"{name}#{obj}"
+    return name
+
+
+def self_hiding_free(scene: Scene, obj: int, closed=None):
     """(level, why): level "exact" when no point of the object can be hidden by the object itself from
     a viewpoint it faces, by exact predicates: a closed convex solid (every vertex on or behind every
     face's plane, each face exactly planar) or an exactly flat sheet; "rounding" when that holds up to
     ROUNDING_REL of the object's size (the float coordinates of a convex solid, e.g. a meshed sphere,
     fold by rounding); None when the object may hide itself."""
     o = scene.objects[obj]
+    label = object_label(scene, obj)
     faces = object_faces(scene, obj)
     if len(faces) == 0:
         return "exact", "empty object"
     verts = object_vertices(scene, obj)
     tris, tri_face = _oriented_triangles(scene, faces)
-    if o.kind == KIND_SHEET:
+    sheet = o.kind == KIND_SHEET
+    if sheet:
         tris, tri_face = tris[:1], tri_face[:1]
-        on_face = np.zeros((1, len(verts)), bool)
         what = "flat sheet"
-    elif o.kind != KIND_SOLID or not is_closed(scene, obj):
-        return None, f"{o.name} is not a closed solid"
+    elif o.kind != KIND_SOLID or not (closed_objects(scene)[obj] if closed is None else closed):
+        return None, f"{label} is not a closed solid"
     else:
-        # Vertices of a face itself must lie on each of its triangles' planes (an exactly planar face).
-        on_face = np.zeros((len(tris), len(verts)), bool)
-        pos = {int(g): k for k, g in enumerate(verts)}
-        for f in faces:
-            idx = [pos[int(g)] for loop in scene.face_loops(f) for g in loop if int(g) in pos]
-            on_face[np.ix_(tri_face == f, idx)] = True
         what = "convex solid"
-    signs = _signs_against(scene, tris, verts, CONVEXITY_BUDGET)
-    if signs is None:
-        return None, f"{o.name} is too large to prove convex cheaply"
-    # Exact: planar faces and no vertex in front of any face plane (Shewchuk's orient3d < 0 = in front);
-    # a sheet: every vertex on the plane of its first triangle.
-    bad = (signs != 0) if o.kind == KIND_SHEET else ((on_face & (signs != 0)) | (~on_face & (signs < 0)))
-    if not np.any(bad):
-        return "exact", f"{o.name} is a {what} (exact test)"
-    # Up to rounding: every violation lies within ROUNDING_REL of the object's size from the plane.
+    if len(tris) * len(verts) > CONVEXITY_BUDGET:
+        return None, f"{label} is too large to prove convex cheaply"
     v = scene.vertices
-    ti, vi = np.nonzero(bad)
-    t = tris[ti]
-    n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    dist = np.abs(np.einsum("ij,ij->i", n, v[verts[vi]] - v[t[:, 0]]))
     size = float(np.ptp(v[verts], axis=0).max()) or 1.0
-    if np.all(dist <= ROUNDING_REL * size):
-        return "rounding", f"{o.name} is a {what} up to rounding ({ROUNDING_REL:g} of its size)"
-    return None, f"{o.name} is not a {what}"
+    tol = ROUNDING_REL * size
+    pos = np.full(len(v), -1)
+    pos[verts] = np.arange(len(verts))
+    face_verts = {int(f): pos[np.concatenate(scene.face_loops(f))] for f in faces}
+    level = "exact"
+    step = max(1, _CHUNK // max(len(verts), 1))
+    unsure_rows = []
+    for s0 in range(0, len(tris), step):
+        t, tf = tris[s0:s0 + step], tri_face[s0:s0 + step]
+        k = len(t)
+        sign, certain, dist = _certain_orient_signs(v, t, verts)
+        on_face = np.zeros((k, len(verts)), bool)
+        if not sheet:
+            for r, f in enumerate(tf):
+                on_face[r, face_verts[int(f)]] = True
+        # Exactly planar faces, no vertex in front of any face plane (orient3d < 0 = in front);
+        # a sheet: every vertex on the plane of its first triangle. First the float-certain signs.
+        bad = (sign != 0) if sheet else ((on_face & (sign != 0)) | (~on_face & (sign < 0)))
+        bad &= certain
+        if np.any(bad):
+            if np.any(np.abs(dist[bad]) > tol):
+                return None, f"{label} is not a {what}"
+            level = "rounding"
+        ti, vi = np.nonzero(~certain)
+        unsure_rows.append((s0 + ti, vi, on_face[ti, vi], dist[ti, vi]))
+    # Then the exact predicates where the floats could not decide.
+    if unsure_rows:
+        ti, vi, onf, dist = (np.concatenate(x) for x in zip(*unsure_rows))
+        if len(ti):
+            sign = np.asarray(orient3d(v[tris[ti, 0]], v[tris[ti, 1]], v[tris[ti, 2]], v[verts[vi]]), np.int8)
+            bad = (sign != 0) if sheet else ((onf & (sign != 0)) | (~onf & (sign < 0)))
+            if np.any(bad):
+                if np.any(np.abs(dist[bad]) > tol):
+                    return None, f"{label} is not a {what}"
+                level = "rounding"
+    if level == "exact":
+        return "exact", f"{label} is a {what} (exact test)"
+    return "rounding", f"{label} is a {what} up to rounding ({ROUNDING_REL:g} of its size)"
 
 
 def grazed_faces(scene: Scene, view: Viewpoint, margin=GRAZE_REL, faces=None):
@@ -213,6 +238,18 @@ def convex_hull_2d(pts):
     pts = np.unique(np.asarray(pts, float), axis=0)
     if len(pts) <= 2:
         return pts
+    # Akl-Toussaint: drop points strictly inside the polygon of the 8 extreme points (a safe margin).
+    if len(pts) > 64:
+        x, y = pts[:, 0], pts[:, 1]
+        ext = pts[[np.argmin(x), np.argmax(x), np.argmin(y), np.argmax(y),
+                   np.argmin(x + y), np.argmax(x + y), np.argmin(x - y), np.argmax(x - y)]]
+        poly = convex_hull_2d(ext)
+        if len(poly) >= 3:
+            e = np.roll(poly, -1, axis=0) - poly
+            cross = e[:, None, 0] * (y[None, :] - poly[:, None, 1]) - e[:, None, 1] * (x[None, :] - poly[:, None, 0])
+            scale = np.abs(pts).max() * np.abs(e).max() + 1e-300
+            inside = np.all(cross > 1e-9 * scale, axis=0)
+            pts = pts[~inside]
 
     def half(points):
         h = []
