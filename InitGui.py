@@ -9,11 +9,8 @@ class AppelWorkbench(FreeCADGui.Workbench):
     MenuText = "Appel"
     ToolTip = "Appel 1968 shading: plus-sign halftones, cast shadows, hidden lines, TechDraw pages, HPGL"
 
-    def __init__(self):
-        import os
-        import AppelWorkbench
-        self.__class__.Icon = os.path.join(os.path.dirname(os.path.dirname(AppelWorkbench.__file__)),
-                                           "resources", "icons", "AppelWorkbench.svg")
+    # No Icon here: FreeCAD 0.20 takes it from package.xml, and a class Icon trips its loader
+    # (GeneratePackageIcon logs through an undefined Log and the main window fails to open).
 
     def Initialize(self):
         from AppelWorkbench.gui import commands

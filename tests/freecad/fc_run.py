@@ -30,7 +30,10 @@ def run_job(job, tmp, params, gui=False, timeout=240):
     env = dict(os.environ, FREECAD_USER_HOME=user_home(tmp), APPEL_TEST_JOB=pfile, PYTHONDONTWRITEBYTECODE="1")
     if gui:
         env.update(QT_QPA_PLATFORM="offscreen", QTWEBENGINE_DISABLE_SANDBOX="1")
-    code = f"import runpy; runpy.run_path({os.path.join(JOBS, job + '.py')!r}, run_name='__main__')"
+    # exec in the real __main__: FreeCAD's GUI start script needs the names its App script left there
+    # (runpy would swap __main__ and showMainWindow fails with NameError: Log).
+    path = os.path.join(JOBS, job + ".py")
+    code = f"exec(compile(open({path!r}).read(), {path!r}, 'exec'))"
     p = subprocess.run(["freecadcmd", "-c", code], env=env, cwd=tmp, timeout=timeout,
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     res = {}

@@ -1,0 +1,94 @@
+# Real FreeCAD GUI (offscreen): activate the workbench, select solids, run Appel_ShadeSelection, screenshot the page.
+import json
+import os
+import sys
+import traceback
+
+P = json.load(open(os.environ["APPEL_TEST_JOB"]))
+out = {}
+try:
+    import FreeCAD
+    import FreeCADGui
+    FreeCADGui.showMainWindow()
+    from PySide import QtCore, QtGui
+    out["workbenches"] = sorted(FreeCADGui.listWorkbenches())
+    FreeCADGui.activateWorkbench("AppelWorkbench")
+    out["active"] = FreeCADGui.activeWorkbench().name()
+    out["commands"] = [c for c in FreeCADGui.listCommands() if c.startswith("Appel_")]
+    out["export_hpgl"] = FreeCAD.getExportType().get("hpgl")
+    doc = FreeCAD.newDocument("GuiShade")
+    FreeCADGui.updateGui()
+    # A user mistake first: nothing selected -> a message box, no traceback, no new object.
+    FreeCADGui.Selection.clearSelection()
+    n0 = len(doc.Objects)
+    FreeCADGui.runCommand("Appel_ShadeSelection")
+    from AppelWorkbench.gui import messages
+    out["mistake_messages"] = messages.open_messages()
+    out["mistake_added"] = len(doc.Objects) - n0
+    box = doc.addObject("Part::Box", "Box")
+    box.Length, box.Width, box.Height = 40, 30, 25
+    cyl = doc.addObject("Part::Cylinder", "Cyl")
+    cyl.Radius, cyl.Height = 8, 35
+    cyl.Placement.Base = FreeCAD.Vector(55, 15, 0)
+    doc.recompute()
+    view = FreeCADGui.ActiveDocument.ActiveView
+    view.viewIsometric()
+    FreeCADGui.updateGui()
+    FreeCADGui.Selection.addSelection(box)
+    FreeCADGui.Selection.addSelection(cyl)
+    FreeCADGui.runCommand("Appel_ShadeSelection")
+    for _ in range(20):
+        FreeCADGui.updateGui()
+    svs = [o for o in doc.Objects if type(getattr(o, "Proxy", None)).__name__ == "ShadedView"]
+    out["shaded_views"] = len(svs)
+    sv = svs[0]
+    out["status"] = sv.Status
+    out["sources"] = [s.Name for s in sv.Sources]
+    out["view_dir"] = [sv.ViewDirection.x, sv.ViewDirection.y, sv.ViewDirection.z]
+    out["undo"] = list(doc.UndoNames)
+    from AppelWorkbench.app import features, techdraw
+    page = features.page_of(sv)
+    sym = features.symbol_view(sv)
+    out["bounds"] = list(techdraw.view_bounds(sym))
+    out["page_size"] = [page.Template.Width.Value, page.Template.Height.Value]
+    # The page's MDI view: fit it and grab it as the user sees it.
+    mw = FreeCADGui.getMainWindow()
+    mdi = mw.findChild(QtGui.QMdiArea)
+    sub = [w for w in mdi.subWindowList() if page.Label in w.windowTitle() or "Page" in w.windowTitle()]
+    out["mdi_titles"] = [w.windowTitle() for w in mdi.subWindowList()]
+    win = sub[-1]
+    mdi.setActiveSubWindow(win)
+    win.showMaximized()
+    mw.resize(1400, 1000)
+    FreeCADGui.updateGui()
+    FreeCADGui.runCommand("TechDraw_ToggleFrame") if False else None
+    gv = win.widget().findChild(QtGui.QGraphicsView)
+    gv.fitInView(gv.scene().itemsBoundingRect(), QtCore.Qt.KeepAspectRatio)
+    FreeCADGui.updateGui()
+
+    def vp(x, y):   # page mm (y up) -> viewport pixels; TechDraw's scene is 0.1 mm units, y down
+        p = gv.mapFromScene(QtCore.QPointF(x * 10.0, -y * 10.0))
+        return [p.x(), p.y()]
+
+    x0, y0, x1, y1 = out["bounds"]
+    out["view_px"] = vp(x0, y1) + vp(x1, y0)
+    out["page_px"] = vp(0, page.Template.Height.Value) + vp(page.Template.Width.Value, 0)
+    pix = gv.viewport().grab()
+    pix.save(P["screenshot"], "PNG")
+    pix.toImage().convertToFormat(QtGui.QImage.Format_Grayscale8).save(P["screenshot_pgm"], "PGM")
+    out["screenshot_size"] = [pix.width(), pix.height()]
+    # File > Export with the registered HPGL type, as Std_Export does: module.export(selection, name).
+    import importlib
+    importlib.import_module(FreeCAD.getExportType("hpgl")[0]).export([sv], P["hpgl"])
+    out["hpgl_written"] = os.path.exists(P["hpgl"])
+    out["messages"] = messages.open_messages()
+    # Undo removes the shaded view again (one transaction).
+    doc.undo()
+    out["after_undo"] = len([o for o in doc.Objects if type(getattr(o, "Proxy", None)).__name__ == "ShadedView"])
+    out["ok"] = True
+except Exception:
+    out["error"] = traceback.format_exc()
+with open(P["result"], "w") as fh:
+    json.dump(out, fh)
+sys.stdout.flush()
+os._exit(0 if out.get("ok") else 1)

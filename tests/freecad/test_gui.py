@@ -1,0 +1,44 @@
+"""The real FreeCAD GUI (offscreen Qt): workbench, Shade selection through its command, a page screenshot."""
+
+import os
+import shutil
+
+import numpy as np
+
+from fc_run import run_job
+from pdf_raster import read_pgm
+
+
+def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artifacts):
+    shot, pgm, hpgl = str(tmp_path / "page.png"), str(tmp_path / "page.pgm"), str(tmp_path / "v.hpgl")
+    rc, out, res = run_job("gui_shade", tmp_path, {"screenshot": shot, "screenshot_pgm": pgm, "hpgl": hpgl}, gui=True)
+    assert rc == 0 and res.get("ok"), out[-3000:] + res.get("error", "")
+    shutil.copy(shot, os.path.join(artifacts, "gui_shade_selection_page.png"))
+    assert "AppelWorkbench" in res["workbenches"] and res["active"] == "AppelWorkbench"
+    assert set(res["commands"]) == {"Appel_ShadeSelection", "Appel_SetLightFromView", "Appel_EditLights",
+                                    "Appel_ExportPage", "Appel_ExportHPGL", "Appel_SendToPlotter"}
+    assert res["export_hpgl"] == "AppelWorkbench.app.hpgl_export"
+    # The mistake (nothing selected) answered in a message box; nothing was created.
+    assert res["mistake_messages"][0].startswith("nothing is selected") and res["mistake_added"] == 0
+    # The command made one view of the two selected solids, from the isometric 3D view, undoably.
+    assert res["shaded_views"] == 1 and res["status"] == "ok" and res["sources"] == ["Box", "Cyl"]
+    assert np.allclose(res["view_dir"], np.ones(3) * [1, -1, 1] / np.sqrt(3), atol=1e-4)
+    assert res["undo"][0] == "Shade selection" and res["after_undo"] == 0
+    # The screenshot: not blank, the paper where the page is, ink where the view is.
+    img = read_pgm(open(pgm, "rb").read())
+    assert img.std() > 10
+    px0, py0, px1, py1 = (int(round(v)) for v in res["page_px"])
+    paper = img[py0 + 5:py1 - 5, px0 + 5:px1 - 5]
+    assert np.median(paper) > 240                             # white paper inside the page rectangle
+    assert np.median(img[:, : max(px0 - 3, 1)]) < 200        # grey canvas outside it
+    vx0, vy0, vx1, vy1 = (int(round(v)) for v in res["view_px"])
+    view = img[vy0:vy1, vx0:vx1]
+    ink = view < 128
+    assert ink.mean() > 0.01, ink.mean()
+    ys, xs = np.nonzero(ink)
+    # The ink spans the view (its lines reach within a few percent of the symbol's bounds).
+    assert xs.min() < 0.1 * view.shape[1] and xs.max() > 0.9 * view.shape[1]
+    assert ys.min() < 0.15 * view.shape[0] and ys.max() > 0.85 * view.shape[0]
+    # File > Export HPGL: written when output/hpgl.py is installed, else one plain message.
+    if not res["hpgl_written"]:
+        assert any("not available yet" in m for m in res["messages"]), res["messages"]
