@@ -28,6 +28,7 @@ class DemoRun:
     outdir: str
     name: str = "demo"
     written: list = field(default_factory=list)
+    page: object = None
 
     def path(self, ext):
         return os.path.join(self.outdir, f"{self.name}.{ext}")
@@ -59,9 +60,30 @@ def save_document(run: DemoRun):
     return [run.path("FCStd")]
 
 
-# The TechDraw page (app/techdraw.py) goes before save_document so demo.FCStd holds it; demo.pdf and
-# demo.hpgl are further rows (after write_svg_png).
-OUTPUT_STEPS = [write_svg_png, save_document]
+def add_page(run: DemoRun):
+    """A live ShadedView (same camera, lights, method) on an ISO 7200 TechDraw page, saved in demo.FCStd."""
+    from ..app.features import make_shaded_view
+    from ..engine.errors import InputError
+
+    st = run.result.settings
+    view = make_shaded_view(run.objects, camera=run.result.camera, lights=run.result.lights, method=st.method,
+                            name="ShadedView", title="Appel 1968, Fig. 1: console", Spacing=st.spacing_mm)
+    if view.Status != "ok":
+        raise InputError(f"the demo's shaded view did not render: {view.Status}")
+    from ..app.features import page_of
+    run.page = page_of(view)
+    return []
+
+
+def write_pdf(run: DemoRun):
+    """demo.pdf: TechDraw's own export of the saved page (offscreen Qt, app/page_export.py)."""
+    from ..app.page_export import export_fcstd
+
+    return export_fcstd(run.path("FCStd"), run.page.Name, pdf=run.path("pdf"))
+
+
+# The TechDraw page goes before save_document so demo.FCStd holds it; demo.hpgl is a further row.
+OUTPUT_STEPS = [write_svg_png, add_page, save_document, write_pdf]
 
 
 def main(args):

@@ -54,13 +54,19 @@ def test_demo_writes_document_svg_png_and_says_so(tmp_path):
     r = subprocess.run([os.path.join(ROOT, "bin", "appel"), "demo", "-o", str(out)], capture_output=True,
                        text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    for name in ("demo.FCStd", "demo.svg", "demo.png"):
+    for name in ("demo.FCStd", "demo.svg", "demo.png", "demo.pdf"):
         assert (out / name).stat().st_size > 0
         assert str(out / name) in r.stdout
     assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []
     doc = FreeCAD.openDocument(str(out / "demo.FCStd"))
     try:
         assert {"Console", "Floor"} <= {o.Name for o in doc.Objects}
+        # The page step: a live ShadedView on an ISO 7200 page, and demo.pdf exported from it.
+        sv = doc.getObject("ShadedView")
+        assert type(sv.Proxy).__name__ == "ShadedView" and sv.Status == "ok"
+        page = doc.getObject("ShadedViewPage")
+        assert page.Template.EditableTexts["FreeCAD_DRAWING"] == "shaded per Appel 1968"
+        assert (out / "demo.pdf").read_bytes()[:5] == b"%PDF-"
     finally:
         FreeCAD.closeDocument(doc.Name)
 
