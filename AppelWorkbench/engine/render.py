@@ -23,6 +23,7 @@ METHODS = {
     "wireframe": ".wireframe",
     "points": ".points",
     "light-rays": ".lightrays",
+    "cutting-planes": ".sections",
 }
 
 

@@ -16,6 +16,7 @@
 #include "appel/status.h"
 // [section: includes] (each area adds its header on its own line below)
 #include "appel/raycast.h"
+#include "appel/section.h"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -138,6 +139,112 @@ nb::ndarray<nb::numpy, int32_t> RayCountHits(const appel::RayScene& s, InArray<d
 // [section: qi] (quantitative-invisibility issue)
 
 // [section: sections] (cutting-planes issue)
+std::vector<appel::RowInterval> IntervalsFromArrays(InArray<int64_t> row, InArray<double> u, InArray<int32_t> face,
+                                                    InArray<uint32_t> lit) {
+  RequireShape(u, 2, 2, "u");
+  const size_t n = row.shape(0);
+  if (u.shape(0) != n || face.shape(0) != n || lit.shape(0) != n) throw nb::value_error("intervals: different lengths");
+  std::vector<appel::RowInterval> iv(n);
+  for (size_t i = 0; i < n; ++i) iv[i] = {row.data()[i], u.data()[2 * i], u.data()[2 * i + 1], face.data()[i], lit.data()[i]};
+  return iv;
+}
+
+nb::tuple CutSectionsPy(InArray<double> vertices, InArray<int32_t> loopVerts, InArray<int64_t> loopStart,
+                        InArray<int64_t> faceLoopStart, InArray<double> faceNormal, InArray<uint8_t> facing,
+                        InArray<double> lights, bool perspective, double distance, double spacing, int64_t rowFirst,
+                        int64_t rowLast, double sceneRadius, int threads) {
+  RequireShape(vertices, 2, 3, "vertices");
+  RequireShape(faceNormal, 2, 3, "face_normal");
+  RequireShape(lights, 2, 8, "lights");
+  appel::SectionScene sc;
+  sc.vertices = vertices.data();
+  sc.nVertices = vertices.shape(0);
+  sc.loopVerts = loopVerts.data();
+  sc.loopStart = loopStart.data();
+  sc.faceLoopStart = faceLoopStart.data();
+  sc.nFaces = faceLoopStart.shape(0) - 1;
+  sc.faceNormal = faceNormal.data();
+  const size_t nL = lights.shape(0);
+  if (faceNormal.shape(0) != sc.nFaces || facing.size() != sc.nFaces * nL)
+    throw nb::value_error("face_normal / facing: wrong length");
+  const int64_t nLoops = static_cast<int64_t>(loopStart.shape(0)) - 1;
+  for (size_t f = 0; f <= sc.nFaces; ++f)
+    if (sc.faceLoopStart[f] < 0 || sc.faceLoopStart[f] > nLoops) throw nb::value_error("face_loop_start out of range");
+  for (int64_t l = 0; l <= nLoops; ++l)
+    if (sc.loopStart[l] < 0 || sc.loopStart[l] > static_cast<int64_t>(loopVerts.shape(0)))
+      throw nb::value_error("loop_start out of range");
+  std::vector<appel::SectionLight> ls(nL);
+  for (size_t i = 0; i < nL; ++i) {
+    const double* p = lights.data() + 8 * i;
+    ls[i].isPoint = p[0] != 0;
+    ls[i].position = {p[1], p[2], p[3]};
+    ls[i].direction = {p[4], p[5], p[6]};
+    ls[i].castShadows = p[7] != 0;
+  }
+  appel::SectionSettings st;
+  st.perspective = perspective;
+  st.distance = distance;
+  st.spacing = spacing;
+  st.rowFirst = rowFirst;
+  st.rowLast = rowLast;
+  st.sceneRadius = sceneRadius;
+  st.threads = threads;
+  std::vector<appel::RowInterval> out;
+  appel::SectionStats stats;
+  appel::Status status;
+  {
+    nb::gil_scoped_release release;
+    status = appel::CutSections(sc, ls, facing.data(), st, &out, &stats);
+  }
+  if (status != appel::Status::Ok) throw nb::value_error(appel::StatusName(status));
+  const size_t n = out.size();
+  std::vector<int64_t> row(n);
+  std::vector<double> u(2 * n);
+  std::vector<int32_t> face(n);
+  std::vector<uint32_t> lit(n);
+  for (size_t i = 0; i < n; ++i) {
+    row[i] = out[i].row;
+    u[2 * i] = out[i].u0;
+    u[2 * i + 1] = out[i].u1;
+    face[i] = out[i].face;
+    lit[i] = out[i].litMask;
+  }
+  nb::dict s;
+  s["edge_tests"] = stats.edgeTests;
+  s["icj"] = stats.icj;
+  s["visible_pieces"] = stats.visiblePieces;
+  s["shadow_queries"] = stats.shadowQueries;
+  s["shadow_candidates"] = stats.shadowCandidates;
+  return nb::make_tuple(ToNumpy(std::move(row), {n}), ToNumpy(std::move(u), {n, 2}), ToNumpy(std::move(face), {n}),
+                        ToNumpy(std::move(lit), {n}), s);
+}
+
+nb::tuple SectionSitesPy(InArray<int64_t> ivRow, InArray<double> ivU, InArray<int32_t> ivFace, InArray<uint32_t> ivLit,
+                         InArray<int64_t> rows, InArray<double> xsEven, InArray<double> xsOdd, double spacing) {
+  std::vector<appel::RowInterval> iv = IntervalsFromArrays(ivRow, ivU, ivFace, ivLit);
+  std::vector<int64_t> r(rows.data(), rows.data() + rows.shape(0));
+  std::vector<double> xe(xsEven.data(), xsEven.data() + xsEven.shape(0));
+  std::vector<double> xo(xsOdd.data(), xsOdd.data() + xsOdd.shape(0));
+  std::vector<int32_t> idx;
+  std::vector<double> xy;
+  {
+    nb::gil_scoped_release release;
+    idx = appel::SiteIntervals(iv, r, xe, xo);
+    xy.resize(2 * idx.size());
+    size_t k = 0;
+    for (int64_t row : r) {
+      const std::vector<double>& xs = (row % 2 != 0) ? xo : xe;
+      const double y = static_cast<double>(row) * spacing;
+      for (double x : xs) {
+        xy[2 * k] = x;
+        xy[2 * k + 1] = y;
+        ++k;
+      }
+    }
+  }
+  const size_t n = idx.size();
+  return nb::make_tuple(ToNumpy(std::move(idx), {n}), ToNumpy(std::move(xy), {n, 2}));
+}
 
 // [section: shadows] (shadow outlines)
 
@@ -167,5 +274,11 @@ NB_MODULE(_appel, m) {
   m.def("ray_scene", &MakeRayScene, "vertices"_a, "triangles"_a, "tri_face"_a, "Build a RayScene (SAH BVH).");
   // [section: defs qi]
   // [section: defs sections]
+  m.def("cut_sections", &CutSectionsPy, "vertices"_a, "loop_verts"_a, "loop_start"_a, "face_loop_start"_a,
+        "face_normal"_a, "facing"_a, "lights"_a, "perspective"_a, "distance"_a, "spacing"_a, "row_first"_a,
+        "row_last"_a, "scene_radius"_a, "threads"_a = 2,
+        "Cutting planes (Appel Fig. 9): exact intervals (row, u0/u1, face, lit mask) of every row, and stats.");
+  m.def("section_sites", &SectionSitesPy, "iv_row"_a, "iv_u"_a, "iv_face"_a, "iv_lit"_a, "rows"_a, "xs_even"_a,
+        "xs_odd"_a, "spacing"_a, "Interval index (-1 none) and xy of every roster site along the rows.");
   // [section: defs shadows]
 }

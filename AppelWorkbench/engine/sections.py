@@ -1,0 +1,230 @@
+"""The method of cutting planes (Appel 1968, Fig. 9): exact visible and lit intervals per row, then symbols.
+
+One cutting plane per row of the staggered roster passes through the eye (an orthographic view: it
+contains the view direction) and meets the picture plane in the row line ICP. The core cuts every face
+with it (the material lines ICJ), finds their visible parts by an exact sweep along the row and, on
+faces turned toward a light, the parts no surface hides from that light (planes through the light and
+each ICJ). The result per row is a list of exact intervals (x0, x1, face, lit per light). Symbols sit at
+the same spots as point-by-point (engine/halftone.roster), sized by the shared shading semantics
+(engine/shading.py), each clipped to the interval it lies in, so tone stops exactly at face and shadow
+boundaries along a row. The tie rule for planes through vertices and edges is in cpp/include/appel/section.h.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .core import core, f64, i32
+from .halftone import row_sites, row_values
+
+try:  # the shared shading semantics (the point-by-point helper's engine/shading.py)
+    from .shading import kept_lights, needs_shadow_rays, spot_lighting, spot_tone
+except ImportError:  # interim, until engine/shading.py is on main: the brief's contract on engine/tone.py
+    from types import SimpleNamespace
+
+    from .tone import light_term, shadow_shares, surface_tone
+
+    def _on(ctx, name, light=None):
+        return True if ctx is None else bool(ctx.effect_on(name, light=light))
+
+    def kept_lights(lights, ctx=None):
+        return np.array([i == 0 or _on(ctx, "extra_lights", i) for i in range(len(lights))], bool)
+
+    def needs_shadow_rays(ctx, i):
+        return _on(ctx, "cast_shadows", i) or _on(ctx, "self_shadow", i)
+
+    def spot_lighting(scene, camera, lights, faces, points, ctx=None):
+        faces = np.asarray(faces, np.int64)
+        p = np.asarray(points, float).reshape(-1, 3)
+        n = scene.face_normal[faces]
+        e = (camera.eye[None, :] - p) if camera.is_perspective else np.asarray(camera.view_dir)[None, :]
+        seen = np.sign(np.einsum("ij,ij->i", n, np.broadcast_to(e, p.shape)))
+        two = scene.face_two_sided()[faces] if len(faces) else np.zeros(0, bool)
+        S, L = len(faces), len(lights)
+        lit_side, cos, fall = np.zeros((S, L), bool), np.zeros((S, L)), np.ones((S, L))
+        for i, lt in enumerate(lights):
+            if lt.is_point:
+                v = np.asarray(lt.position)[None, :] - p
+                dist = np.linalg.norm(v, axis=1)
+                v = v / np.where(dist > 0, dist, 1)[:, None]
+                if _on(ctx, "falloff", i):
+                    fall[:, i] = (np.linalg.norm(np.asarray(lt.position) - scene.center()) / dist) ** 2
+            else:
+                v = np.broadcast_to(np.asarray(lt.direction), p.shape)
+            nl = np.einsum("ij,ij->i", n, v)
+            side = np.sign(nl)
+            lit_side[:, i] = np.where(two, (side == seen) & (seen != 0), (side > 0) & (seen > 0))
+            cos[:, i] = np.abs(nl)
+        return SimpleNamespace(seen_sign=seen, lit_side=lit_side, cos=cos, falloff=fall)
+
+    def spot_tone(scene, lights, faces, lighting, blocked, tone, ctx=None):
+        faces = np.asarray(faces, np.int64)
+        lit = lighting.lit_side & ~np.asarray(blocked, bool)
+        keep = kept_lights(lights, ctx)
+        lit[:, ~keep] = False
+        intens = np.array([lt.intensity for lt in lights], float)[keep]
+        h = light_term(lighting.cos[:, keep], lit[:, keep], shadow_shares(intens), tone.contrast_h,
+                       lighting.falloff[:, keep])
+        h = surface_tone(h, scene.face_tone[faces], tone) if _on(ctx, "surface_tones") else np.clip(h, 0, 1)
+        return h, lit
+
+
+@dataclass
+class RowIntervals:
+    """Exact intervals of every row: row index k (row at y = k * spacing), picture x from u[:,0] to
+    u[:,1], the face seen there and whether each light reaches it (sorted by row, then x)."""
+
+    row: np.ndarray      # (M,) int64
+    u: np.ndarray        # (M, 2) float64, picture-frame model mm
+    face: np.ndarray     # (M,) int32
+    lit: np.ndarray      # (M, L) bool
+    spacing: float
+    stats: dict
+
+    def of_row(self, k):
+        """(u (m,2), face (m,), lit (m,L)) of row k."""
+        a, b = np.searchsorted(self.row, [k, k + 1])
+        return self.u[a:b], self.face[a:b], self.lit[a:b]
+
+
+def view_geometry(scene, camera):
+    """Vertices and face normals in the camera's view frame (x, y picture plane, z toward the eye)."""
+    _, x, y, z = camera.frame()
+    basis = np.stack([x, y, z], axis=1)
+    return f64(camera.to_view(scene.vertices), 3), f64(scene.face_normal @ basis, 3)
+
+
+def face_points(scene):
+    """(F,3) one point on each face's plane (centroid of its outer loop's vertices)."""
+    idx = scene.face_loop_start[:-1]
+    start, end = scene.loop_start[idx], scene.loop_start[idx + 1]
+    sums = np.add.reduceat(scene.vertices[scene.loop_verts], start, axis=0) if len(start) else np.zeros((0, 3))
+    cnt = np.maximum(end - start, 1)
+    return sums / cnt[:, None]
+
+
+def facing_table(scene, camera, lights, ctx=None):
+    """(F, L) bool: the side of each face the eye sees is turned toward light i (engine/shading.py)."""
+    F = scene.n_faces
+    if F == 0 or not lights:
+        return np.zeros((F, len(lights)), bool)
+    lighting = spot_lighting(scene, camera, lights, np.arange(F), face_points(scene), ctx)
+    facing = lighting.lit_side.copy()
+    facing[:, ~kept_lights(lights, ctx)] = False
+    return facing
+
+
+def cut_rows(scene, camera, lights, spacing, row_first, row_last, ctx=None, threads=2, facing=None):
+    """Run the cutting planes for rows row_first..row_last (y = k * spacing): exact RowIntervals."""
+    verts, normals = view_geometry(scene, camera)
+    if facing is None:
+        facing = facing_table(scene, camera, lights, ctx)
+    _, x, y, z = camera.frame()
+    keep = kept_lights(lights, ctx)
+    table = np.zeros((len(lights), 8))
+    for i, light in enumerate(lights):
+        if light.is_point:
+            table[i, 0] = 1.0
+            table[i, 1:4] = camera.to_view(np.asarray(light.position, float)[None, :])[0]
+        else:
+            d = np.asarray(light.direction, float)
+            table[i, 4:7] = [d @ x, d @ y, d @ z]
+        table[i, 7] = 1.0 if (keep[i] and needs_shadow_rays(ctx, i)) else 0.0
+    mod = core("cut_sections")
+    row, u, face, mask, stats = mod.cut_sections(
+        verts, i32(scene.loop_verts), np.ascontiguousarray(scene.loop_start, np.int64),
+        np.ascontiguousarray(scene.face_loop_start, np.int64), normals,
+        np.ascontiguousarray(facing, np.uint8).reshape(-1), f64(table, 8),
+        bool(camera.is_perspective), float(camera.distance or 0.0), float(spacing), int(row_first), int(row_last),
+        float(scene.radius() or 1.0), int(threads))
+    lit = ((mask[:, None] >> np.arange(len(lights), dtype=np.uint32)[None, :]) & 1).astype(bool)
+    return RowIntervals(row, u, face, lit, float(spacing), dict(stats))
+
+
+def points_on_faces(scene, camera, xy, faces):
+    """(S,3) model points where the eye rays through picture points xy meet the planes of faces."""
+    o, d = camera.eye_rays(np.asarray(xy, float).reshape(-1, 2), scene.radius())
+    n = scene.face_normal[faces]
+    den = np.einsum("ij,ij->i", n, d)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (scene.face_offset[faces] - np.einsum("ij,ij->i", n, o)) / den
+    return o + d * np.where(np.isfinite(t), t, 0.0)[:, None]
+
+
+def interval_tone(scene, camera, lights, ivs: RowIntervals, tone, ctx=None):
+    """H (relative to Hs) of each interval at its midpoint (exact for distant lights: H is constant)."""
+    M = len(ivs.face)
+    if M == 0:
+        return np.zeros(0)
+    mid = np.stack([ivs.u.mean(axis=1), ivs.row * ivs.spacing], axis=1)
+    if not lights:
+        return np.ones(M)
+    pts = points_on_faces(scene, camera, mid, ivs.face)
+    lighting = spot_lighting(scene, camera, lights, ivs.face, pts, ctx)
+    h, _ = spot_tone(scene, lights, ivs.face, lighting, ~ivs.lit, tone, ctx)
+    return h
+
+
+def roster_rows(pic_min, pic_max, spacing):
+    """Row indices and the x positions of the sites of even and odd rows (engine/halftone.roster)."""
+    ks, _ = row_values(pic_min[1], pic_max[1], spacing)
+    return ks, row_sites(0, pic_min[0], pic_max[0], spacing), row_sites(1, pic_min[0], pic_max[0], spacing)
+
+
+def sites_from_intervals(scene, camera, lights, ivs: RowIntervals, ks, xs_even, xs_odd, tone, ctx=None):
+    """The roster's sites (same positions as point-by-point) with face, lit, H and clip from the intervals."""
+    mod = core("section_sites")
+    idx, xy = mod.section_sites(ivs.row, f64(ivs.u, 2), i32(ivs.face), np.zeros(len(ivs.face), np.uint32),
+                                np.ascontiguousarray(ks, np.int64), f64(xs_even), f64(xs_odd), float(ivs.spacing))
+    hit = idx >= 0
+    L = len(lights)
+    face = np.full(len(idx), -1, np.int32)
+    face[hit] = ivs.face[idx[hit]]
+    lit = np.zeros((len(idx), L), bool)
+    lit[hit] = ivs.lit[idx[hit]]
+    clip = np.repeat(xy[:, :1], 2, axis=1)
+    clip[hit] = ivs.u[idx[hit]]
+    h = np.zeros(len(idx))
+    if any(lt.is_point for lt in lights):
+        # Point lights: cos and falloff vary along an interval; evaluate at each site.
+        sel = np.nonzero(hit)[0]
+        pts = points_on_faces(scene, camera, xy[sel], face[sel])
+        lighting = spot_lighting(scene, camera, lights, face[sel], pts, ctx)
+        h[sel], _ = spot_tone(scene, lights, face[sel], lighting, ~lit[sel], tone, ctx)
+    else:
+        h[hit] = interval_tone(scene, camera, lights, ivs, tone, ctx)[idx[hit]]
+    return {"xy": xy, "h": h, "face": face, "lit": lit, "clip": clip}
+
+
+def _outlines(ctx):
+    """Visible outlines (and shadow outlines) over the tone, from the QI helper when it is present."""
+    try:
+        from . import visibility
+    except ImportError:
+        ctx.notes.append("cutting-planes: no outline pass (engine/visibility.py missing); tone stops at the "
+                         "exact interval ends")
+        return
+    with ctx.timed("outlines"):
+        visibility.add_lines(ctx) if hasattr(visibility, "add_lines") else ctx.lines.update(
+            visibility.visible_lines(ctx.scene, ctx.camera))
+
+
+def run(ctx):
+    """Method "cutting-planes": exact intervals per row, symbols at the roster's spots, outlines."""
+    st = ctx.settings
+    spacing = ctx.spacing_model
+    ks, xs_even, xs_odd = roster_rows(ctx.pic_min, ctx.pic_max, spacing)
+    if len(ks) == 0:
+        ctx.sites = {"xy": np.zeros((0, 2)), "h": np.zeros(0), "face": np.zeros(0, np.int32),
+                     "lit": np.zeros((0, len(ctx.lights)), bool), "clip": np.zeros((0, 2))}
+        return
+    with ctx.timed("cutting_planes"):
+        ivs = cut_rows(ctx.scene, ctx.camera, ctx.lights, spacing, int(ks[0]), int(ks[-1]), ctx, st.threads)
+    with ctx.timed("sites"):
+        ctx.sites = sites_from_intervals(ctx.scene, ctx.camera, ctx.lights, ivs, ks, xs_even, xs_odd, st.tone, ctx)
+    ctx.notes.append(f"cutting-planes: {len(ks)} rows, {len(ivs.face)} intervals, "
+                     f"{ivs.stats['shadow_queries']} light planes")
+    ctx.intervals = ivs
+    _outlines(ctx)
