@@ -18,57 +18,7 @@ import numpy as np
 
 from .core import core, f64, i32
 from .halftone import row_sites, row_values
-
-try:  # the shared shading semantics (the point-by-point helper's engine/shading.py)
-    from .shading import kept_lights, needs_shadow_rays, spot_lighting, spot_tone
-except ImportError:  # interim, until engine/shading.py is on main: the brief's contract on engine/tone.py
-    from types import SimpleNamespace
-
-    from .tone import light_term, shadow_shares, surface_tone
-
-    def _on(ctx, name, light=None):
-        return True if ctx is None else bool(ctx.effect_on(name, light=light))
-
-    def kept_lights(lights, ctx=None):
-        return np.array([i == 0 or _on(ctx, "extra_lights", i) for i in range(len(lights))], bool)
-
-    def needs_shadow_rays(ctx, i):
-        return _on(ctx, "cast_shadows", i) or _on(ctx, "self_shadow", i)
-
-    def spot_lighting(scene, camera, lights, faces, points, ctx=None):
-        faces = np.asarray(faces, np.int64)
-        p = np.asarray(points, float).reshape(-1, 3)
-        n = scene.face_normal[faces]
-        e = (camera.eye[None, :] - p) if camera.is_perspective else np.asarray(camera.view_dir)[None, :]
-        seen = np.sign(np.einsum("ij,ij->i", n, np.broadcast_to(e, p.shape)))
-        two = scene.face_two_sided()[faces] if len(faces) else np.zeros(0, bool)
-        S, L = len(faces), len(lights)
-        lit_side, cos, fall = np.zeros((S, L), bool), np.zeros((S, L)), np.ones((S, L))
-        for i, lt in enumerate(lights):
-            if lt.is_point:
-                v = np.asarray(lt.position)[None, :] - p
-                dist = np.linalg.norm(v, axis=1)
-                v = v / np.where(dist > 0, dist, 1)[:, None]
-                if _on(ctx, "falloff", i):
-                    fall[:, i] = (np.linalg.norm(np.asarray(lt.position) - scene.center()) / dist) ** 2
-            else:
-                v = np.broadcast_to(np.asarray(lt.direction), p.shape)
-            nl = np.einsum("ij,ij->i", n, v)
-            side = np.sign(nl)
-            lit_side[:, i] = np.where(two, (side == seen) & (seen != 0), (side > 0) & (seen > 0))
-            cos[:, i] = np.abs(nl)
-        return SimpleNamespace(seen_sign=seen, lit_side=lit_side, cos=cos, falloff=fall)
-
-    def spot_tone(scene, lights, faces, lighting, blocked, tone, ctx=None):
-        faces = np.asarray(faces, np.int64)
-        lit = lighting.lit_side & ~np.asarray(blocked, bool)
-        keep = kept_lights(lights, ctx)
-        lit[:, ~keep] = False
-        intens = np.array([lt.intensity for lt in lights], float)[keep]
-        h = light_term(lighting.cos[:, keep], lit[:, keep], shadow_shares(intens), tone.contrast_h,
-                       lighting.falloff[:, keep])
-        h = surface_tone(h, scene.face_tone[faces], tone) if _on(ctx, "surface_tones") else np.clip(h, 0, 1)
-        return h, lit
+from .shading import kept_lights, needs_shadow_rays, spot_lighting, spot_tone
 
 
 @dataclass

@@ -360,7 +360,7 @@ void LitParts(const Context& c, int li, const Point3& a, const Point3& b, int32_
   }
   // Candidate faces: the light-space grid, or every face when the grid cannot be used.
   if (g.usable) {
-    double ax, ay, bx, by;
+    double ax = 0, ay = 0, bx = 0, by = 0;
     g.Project(a, &ax, &ay);
     g.Project(b, &bx, &by);
     GridCandidates(g, ax, ay, bx, by, sc, self);
@@ -481,7 +481,7 @@ void BuildGrid(const Context& c, const SectionLight& L, LightGrid* g) {
       for (int64_t k = s.loopStart[l]; k < s.loopStart[l + 1]; ++k) {
         Point3 p = c.V(s.loopVerts[k]);
         if (L.isPoint && !(Dot(p - L.position, g->axis) > minH)) return;  // light among the faces: no grid
-        double x, y;
+        double x = 0, y = 0;
         g->Project(p, &x, &y);
         x0 = std::min(x0, x); x1 = std::max(x1, x);
         y0 = std::min(y0, y); y1 = std::max(y1, y);
