@@ -30,6 +30,7 @@ class RowIntervals:
     u: np.ndarray        # (M, 2) float64, picture-frame model mm
     face: np.ndarray     # (M,) int32
     lit: np.ndarray      # (M, L) bool
+    mask: np.ndarray     # (M,) uint32: bit i = lit by light i
     spacing: float
     stats: dict
 
@@ -90,7 +91,7 @@ def cut_rows(scene, camera, lights, spacing, row_first, row_last, ctx=None, thre
         bool(camera.is_perspective), float(camera.distance or 0.0), float(spacing), int(row_first), int(row_last),
         float(scene.radius() or 1.0), int(threads))
     lit = ((mask[:, None] >> np.arange(len(lights), dtype=np.uint32)[None, :]) & 1).astype(bool)
-    return RowIntervals(row, u, face, lit, float(spacing), dict(stats))
+    return RowIntervals(row, u, face, lit, mask, float(spacing), dict(stats))
 
 
 def points_on_faces(scene, camera, xy, faces):
@@ -125,26 +126,18 @@ def roster_rows(pic_min, pic_max, spacing):
 
 def sites_from_intervals(scene, camera, lights, ivs: RowIntervals, ks, xs_even, xs_odd, tone, ctx=None):
     """The roster's sites (same positions as point-by-point) with face, lit, H and clip from the intervals."""
-    mod = core("section_sites")
-    idx, xy = mod.section_sites(ivs.row, f64(ivs.u, 2), i32(ivs.face), np.zeros(len(ivs.face), np.uint32),
-                                np.ascontiguousarray(ks, np.int64), f64(xs_even), f64(xs_odd), float(ivs.spacing))
-    hit = idx >= 0
-    L = len(lights)
-    face = np.full(len(idx), -1, np.int32)
-    face[hit] = ivs.face[idx[hit]]
-    lit = np.zeros((len(idx), L), bool)
-    lit[hit] = ivs.lit[idx[hit]]
-    clip = np.repeat(xy[:, :1], 2, axis=1)
-    clip[hit] = ivs.u[idx[hit]]
-    h = np.zeros(len(idx))
-    if any(lt.is_point for lt in lights):
+    point_lights = any(lt.is_point for lt in lights)
+    h_iv = np.zeros(len(ivs.face)) if point_lights else interval_tone(scene, camera, lights, ivs, tone, ctx)
+    xy, h, face, lit, clip = core("section_sites").section_sites(
+        ivs.row, f64(ivs.u, 2), i32(ivs.face), np.ascontiguousarray(ivs.mask, np.uint32), f64(h_iv), len(lights),
+        np.ascontiguousarray(ks, np.int64), f64(xs_even), f64(xs_odd), float(ivs.spacing))
+    lit = lit.view(bool)
+    if point_lights:
         # Point lights: cos and falloff vary along an interval; evaluate at each site.
-        sel = np.nonzero(hit)[0]
+        sel = np.nonzero(face >= 0)[0]
         pts = points_on_faces(scene, camera, xy[sel], face[sel])
         lighting = spot_lighting(scene, camera, lights, face[sel], pts, ctx)
         h[sel], _ = spot_tone(scene, lights, face[sel], lighting, ~lit[sel], tone, ctx)
-    else:
-        h[hit] = interval_tone(scene, camera, lights, ivs, tone, ctx)[idx[hit]]
     return {"xy": xy, "h": h, "face": face, "lit": lit, "clip": clip}
 
 

@@ -220,30 +220,24 @@ nb::tuple CutSectionsPy(InArray<double> vertices, InArray<int32_t> loopVerts, In
 }
 
 nb::tuple SectionSitesPy(InArray<int64_t> ivRow, InArray<double> ivU, InArray<int32_t> ivFace, InArray<uint32_t> ivLit,
-                         InArray<int64_t> rows, InArray<double> xsEven, InArray<double> xsOdd, double spacing) {
+                         InArray<double> ivH, int nLights, InArray<int64_t> rows, InArray<double> xsEven,
+                         InArray<double> xsOdd, double spacing) {
   std::vector<appel::RowInterval> iv = IntervalsFromArrays(ivRow, ivU, ivFace, ivLit);
+  if (ivH.shape(0) != iv.size()) throw nb::value_error("iv_h: wrong length");
+  if (nLights < 0 || nLights > 32) throw nb::value_error("n_lights: 0..32");
+  std::vector<double> h(ivH.data(), ivH.data() + iv.size());
   std::vector<int64_t> r(rows.data(), rows.data() + rows.shape(0));
   std::vector<double> xe(xsEven.data(), xsEven.data() + xsEven.shape(0));
   std::vector<double> xo(xsOdd.data(), xsOdd.data() + xsOdd.shape(0));
-  std::vector<int32_t> idx;
-  std::vector<double> xy;
+  appel::SiteArrays out;
   {
     nb::gil_scoped_release release;
-    idx = appel::SiteIntervals(iv, r, xe, xo);
-    xy.resize(2 * idx.size());
-    size_t k = 0;
-    for (int64_t row : r) {
-      const std::vector<double>& xs = (row % 2 != 0) ? xo : xe;
-      const double y = static_cast<double>(row) * spacing;
-      for (double x : xs) {
-        xy[2 * k] = x;
-        xy[2 * k + 1] = y;
-        ++k;
-      }
-    }
+    appel::FillSites(iv, h, nLights, r, xe, xo, spacing, &out);
   }
-  const size_t n = idx.size();
-  return nb::make_tuple(ToNumpy(std::move(idx), {n}), ToNumpy(std::move(xy), {n, 2}));
+  const size_t n = out.face.size();
+  return nb::make_tuple(ToNumpy(std::move(out.xy), {n, 2}), ToNumpy(std::move(out.h), {n}),
+                        ToNumpy(std::move(out.face), {n}), ToNumpy(std::move(out.lit), {n, static_cast<size_t>(nLights)}),
+                        ToNumpy(std::move(out.clip), {n, 2}));
 }
 
 // [section: shadows] (shadow outlines)
@@ -278,7 +272,8 @@ NB_MODULE(_appel, m) {
         "face_normal"_a, "facing"_a, "lights"_a, "perspective"_a, "distance"_a, "spacing"_a, "row_first"_a,
         "row_last"_a, "scene_radius"_a, "threads"_a = 2,
         "Cutting planes (Appel Fig. 9): exact intervals (row, u0/u1, face, lit mask) of every row, and stats.");
-  m.def("section_sites", &SectionSitesPy, "iv_row"_a, "iv_u"_a, "iv_face"_a, "iv_lit"_a, "rows"_a, "xs_even"_a,
-        "xs_odd"_a, "spacing"_a, "Interval index (-1 none) and xy of every roster site along the rows.");
+  m.def("section_sites", &SectionSitesPy, "iv_row"_a, "iv_u"_a, "iv_face"_a, "iv_lit"_a, "iv_h"_a, "n_lights"_a,
+        "rows"_a, "xs_even"_a, "xs_odd"_a, "spacing"_a,
+        "Roster sites along the rows from the intervals: (xy, h, face, lit bytes, clip).");
   // [section: defs shadows]
 }

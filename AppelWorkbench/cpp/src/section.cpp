@@ -60,6 +60,8 @@ struct LightGrid {
   int nx = 0, ny = 0;
   std::vector<int64_t> cellStart;
   std::vector<int32_t> cellFaces;
+  std::vector<double> faceBox;     // (nFaces, 4) light-space boxes x0 y0 x1 y1
+  std::vector<double> faceReach;   // distant: max height along the light of each face
 
   bool Project(const Point3& p, double* x, double* y) const {
     if (!isPoint) {
@@ -85,6 +87,7 @@ struct Context {
   const SectionSettings& st;
   std::vector<double> w;        // perspective: distance of each vertex from the eye plane (d - z)
   std::vector<LightGrid> grids; // one per light
+  std::vector<double> faceCentre, faceHalf;  // (nFaces, 3) view-frame boxes: centre and half extent
 
   Point3 V(int32_t i) const {
     const double* p = scene.vertices + 3 * static_cast<size_t>(i);
@@ -370,8 +373,39 @@ void LitParts(const Context& c, int li, const Point3& a, const Point3& b, int32_
       if (static_cast<int32_t>(f) != self) sc.candidates.push_back(static_cast<int32_t>(f));
   }
   sc.blocked.clear();
+  // Cheap rejections: a blocker must reach above the lower end toward a distant light (or come nearer
+  // to a point light than the farther end), and its box must straddle the light plane.
+  const double reachA = L.isPoint ? std::max(Length(a - L.position), Length(b - L.position))
+                                  : std::min(Dot(a, L.direction), Dot(b, L.direction));
+  const Vector3 nAbs = Abs(nSigma);
+  double sbx0 = 0, sby0 = 0, sbx1 = 0, sby1 = 0;
+  if (g.usable) {
+    double ax = 0, ay = 0, bx = 0, by = 0;
+    g.Project(a, &ax, &ay);
+    g.Project(b, &bx, &by);
+    const double pad = 1e-9 * g.cell * std::max(g.nx, g.ny);
+    sbx0 = std::min(ax, bx) - pad; sbx1 = std::max(ax, bx) + pad;
+    sby0 = std::min(ay, by) - pad; sby1 = std::max(ay, by) + pad;
+  }
+  const double sideTol = 1e-12 * Length(e1) * Length(e2);
   for (int32_t f : sc.candidates) {
     if (c.Degenerate(f)) continue;
+    const double* fc = &c.faceCentre[3 * static_cast<size_t>(f)];
+    const double* fh = &c.faceHalf[3 * static_cast<size_t>(f)];
+    if (fh[0] < 0) continue;
+    const Point3 centre(fc[0], fc[1], fc[2]);
+    const double ext = nAbs.x * fh[0] + nAbs.y * fh[1] + nAbs.z * fh[2];
+    if (std::fabs(Dot(nSigma, centre - a)) > ext * (1 + 1e-9) + sideTol * Length(centre - a) + 1e-300) continue;
+    const double radius = Length(Vector3(fh[0], fh[1], fh[2]));
+    if (L.isPoint) {
+      if (Length(centre - L.position) - radius * (1 + 1e-12) >= reachA) continue;
+    } else if (!g.faceReach.empty() && g.faceReach[f] <= reachA) {
+      continue;
+    }
+    if (g.usable) {
+      const double* fb = &g.faceBox[4 * static_cast<size_t>(f)];
+      if (fb[2] < sbx0 || fb[0] > sbx1 || fb[3] < sby0 || fb[1] > sby1) continue;
+    }
     ++sc.stats.shadowCandidates;
     // Cut face f by the light plane; exact side per vertex, the tie rule as for row planes.
     sc.lightCrossings.clear();
@@ -382,7 +416,13 @@ void LitParts(const Context& c, int li, const Point3& a, const Point3& b, int32_
       if (n < 2) continue;
       sc.vertexSign.resize(n);
       for (int64_t k = 0; k < n; ++k) {
-        int s = Orient3d(a, b, cpt, c.V(c.scene.loopVerts[s0 + k]));
+        // Filtered exact side: the float value decides when it is far from zero, else Orient3d (which
+        // has the opposite sign convention: +1 below the plane a, b, cpt).
+        const Point3 p = c.V(c.scene.loopVerts[s0 + k]);
+        const Vector3 r = p - a;
+        const double sigma = Dot(nSigma, r);
+        const double bound = sideTol * Length(r);
+        int s = sigma < -bound ? 1 : sigma > bound ? -1 : Orient3d(a, b, cpt, p);
         sc.vertexSign[k] = static_cast<int8_t>(s >= 0 ? 1 : -1);
       }
       for (int64_t k = 0; k < n; ++k) {
@@ -472,6 +512,7 @@ void BuildGrid(const Context& c, const SectionLight& L, LightGrid* g) {
   // Light-space boxes of the faces (a point light must see every vertex in front of it).
   std::vector<double> box(4 * s.nFaces, 0.0);
   std::vector<uint8_t> has(s.nFaces, 0);
+  if (!L.isPoint) g->faceReach.assign(s.nFaces, kInf);
   double bx0 = kInf, by0 = kInf, bx1 = -kInf, by1 = -kInf;
   const double minH = 1e-9 * Length(hi - lo);
   for (size_t f = 0; f < s.nFaces; ++f) {
@@ -487,11 +528,18 @@ void BuildGrid(const Context& c, const SectionLight& L, LightGrid* g) {
         y0 = std::min(y0, y); y1 = std::max(y1, y);
       }
     if (!(x1 >= x0)) continue;
+    if (!L.isPoint) {
+      double reach = -kInf;
+      for (int64_t l = s.faceLoopStart[f]; l < s.faceLoopStart[f + 1]; ++l)
+        for (int64_t k = s.loopStart[l]; k < s.loopStart[l + 1]; ++k) reach = std::max(reach, Dot(c.V(s.loopVerts[k]), L.direction));
+      g->faceReach[f] = reach;
+    }
     box[4 * f] = x0; box[4 * f + 1] = y0; box[4 * f + 2] = x1; box[4 * f + 3] = y1;
     has[f] = 1;
     bx0 = std::min(bx0, x0); by0 = std::min(by0, y0); bx1 = std::max(bx1, x1); by1 = std::max(by1, y1);
   }
   if (!(bx1 >= bx0)) return;
+  g->faceBox = box;
   double W = std::max(bx1 - bx0, 1e-300), H = std::max(by1 - by0, 1e-300);
   double target = std::clamp(2.0 * static_cast<double>(s.nFaces), 16.0, static_cast<double>(1 << 22));
   double cell = std::sqrt(W * H / target);
@@ -608,7 +656,7 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
   const int64_t nRows = st.rowLast - st.rowFirst + 1;
   if (nRows <= 0 || scene.nFaces == 0) return Status::Ok;
 
-  Context c{scene, lights, facing, st, {}, {}};
+  Context c{scene, lights, facing, st, {}, {}, {}, {}};
   if (st.perspective) {
     c.w.resize(scene.nVertices);
     for (size_t i = 0; i < scene.nVertices; ++i) c.w[i] = st.distance - scene.vertices[3 * i + 2];
@@ -656,6 +704,25 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
     std::vector<int64_t> fill(rowStart.begin(), rowStart.end() - 1);
     for (size_t e = 0; e < edges.size(); ++e)
       for (int64_t r = eFirst[e]; r <= eLast[e]; ++r) bucket[fill[r]++] = static_cast<int64_t>(e);
+  }
+  // Face boxes, to reject faces a light plane cannot meet before any exact test.
+  c.faceCentre.assign(3 * scene.nFaces, 0.0);
+  c.faceHalf.assign(3 * scene.nFaces, -1.0);
+  for (size_t f = 0; f < scene.nFaces; ++f) {
+    Point3 lo(kInf, kInf, kInf), hi(-kInf, -kInf, -kInf);
+    for (int64_t l = scene.faceLoopStart[f]; l < scene.faceLoopStart[f + 1]; ++l)
+      for (int64_t k = scene.loopStart[l]; k < scene.loopStart[l + 1]; ++k) {
+        Point3 p = c.V(scene.loopVerts[k]);
+        for (int m = 0; m < 3; ++m) {
+          lo[m] = std::min(lo[m], p[m]);
+          hi[m] = std::max(hi[m], p[m]);
+        }
+      }
+    if (!(hi.x >= lo.x)) continue;
+    for (int m = 0; m < 3; ++m) {
+      c.faceCentre[3 * f + m] = 0.5 * (lo[m] + hi[m]);
+      c.faceHalf[3 * f + m] = 0.5 * (hi[m] - lo[m]);
+    }
   }
   // One light-space grid per light that casts shadows.
   c.grids.resize(lights.size());
@@ -710,6 +777,39 @@ std::vector<int32_t> SiteIntervals(const std::vector<RowInterval>& intervals, co
     j = end;
   }
   return out;
+}
+
+void FillSites(const std::vector<RowInterval>& intervals, const std::vector<double>& hValue, int nLights,
+               const std::vector<int64_t>& rows, const std::vector<double>& xsEven, const std::vector<double>& xsOdd,
+               double spacing, SiteArrays* out) {
+  std::vector<int32_t> idx = SiteIntervals(intervals, rows, xsEven, xsOdd);
+  const size_t n = idx.size(), nL = static_cast<size_t>(nLights);
+  out->xy.resize(2 * n);
+  out->clip.resize(2 * n);
+  out->h.assign(n, 0.0);
+  out->face.assign(n, -1);
+  out->lit.assign(n * nL, 0);
+  size_t k = 0;
+  for (int64_t row : rows) {
+    const std::vector<double>& xs = (row % 2 != 0) ? xsOdd : xsEven;
+    const double y = static_cast<double>(row) * spacing;
+    for (double x : xs) {
+      out->xy[2 * k] = x;
+      out->xy[2 * k + 1] = y;
+      const int32_t i = idx[k];
+      if (i >= 0) {
+        const RowInterval& iv = intervals[i];
+        out->face[k] = iv.face;
+        out->h[k] = hValue[i];
+        out->clip[2 * k] = iv.u0;
+        out->clip[2 * k + 1] = iv.u1;
+        for (size_t li = 0; li < nL; ++li) out->lit[k * nL + li] = (iv.litMask >> li) & 1u;
+      } else {
+        out->clip[2 * k] = out->clip[2 * k + 1] = x;
+      }
+      ++k;
+    }
+  }
 }
 
 }  // namespace appel

@@ -81,4 +81,15 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
 std::vector<int32_t> SiteIntervals(const std::vector<RowInterval>& intervals, const std::vector<int64_t>& rows,
                                    const std::vector<double>& xsEven, const std::vector<double>& xsOdd);
 
+/// The roster's sites along the rows, filled from the intervals: xy (S,2), face (-1 none), lit (S,L)
+/// bytes, h (S) from the interval's hValue (0 where no face), clip (S,2) the interval's ends.
+struct SiteArrays {
+  std::vector<double> xy, h, clip;
+  std::vector<int32_t> face;
+  std::vector<uint8_t> lit;
+};
+void FillSites(const std::vector<RowInterval>& intervals, const std::vector<double>& hValue, int nLights,
+               const std::vector<int64_t>& rows, const std::vector<double>& xsEven, const std::vector<double>& xsOdd,
+               double spacing, SiteArrays* out);
+
 }  // namespace appel
