@@ -142,20 +142,31 @@ def sites_from_intervals(scene, camera, lights, ivs: RowIntervals, ks, xs_even, 
 
 
 def _outlines(ctx):
-    """Visible outlines (and shadow outlines) over the tone, from the QI helper when it is present."""
+    """Visible outlines and shadow outlines over the tone, as point-by-point draws them (the QI method's
+    exact lines when engine/visibility.py is present, else visible material lines from eye rays)."""
+    from .points import outline_lines, shadow_outline_lines
+    from .raycast import RayScene
+
     try:
-        from . import visibility
+        from . import visibility  # noqa: F401
+        exact = ctx.effect_on("hidden_lines")
     except ImportError:
-        ctx.notes.append("cutting-planes: no outline pass (engine/visibility.py missing); tone stops at the "
-                         "exact interval ends")
-        return
+        exact = False
     with ctx.timed("outlines"):
-        visibility.add_lines(ctx) if hasattr(visibility, "add_lines") else ctx.lines.update(
-            visibility.visible_lines(ctx.scene, ctx.camera))
+        outline_lines(ctx, None if exact else RayScene.for_scene(ctx.scene, ctx.settings.threads))
+    with ctx.timed("shadow_outlines"):
+        shadow_outline_lines(ctx)
 
 
 def run(ctx):
     """Method "cutting-planes": exact intervals per row, symbols at the roster's spots, outlines."""
+    if ctx.effect_on("tone"):
+        shade_rows(ctx)
+    _outlines(ctx)
+
+
+def shade_rows(ctx):
+    """The cutting planes and the symbol sites (ctx.sites, with clip) for the roster of ctx."""
     st = ctx.settings
     spacing = ctx.spacing_model
     ks, xs_even, xs_odd = roster_rows(ctx.pic_min, ctx.pic_max, spacing)
@@ -165,9 +176,8 @@ def run(ctx):
         return
     with ctx.timed("cutting_planes"):
         ivs = cut_rows(ctx.scene, ctx.camera, ctx.lights, spacing, int(ks[0]), int(ks[-1]), ctx, st.threads)
-    with ctx.timed("sites"):
+    with ctx.timed("cutting_planes_sites"):
         ctx.sites = sites_from_intervals(ctx.scene, ctx.camera, ctx.lights, ivs, ks, xs_even, xs_odd, st.tone, ctx)
     ctx.notes.append(f"cutting-planes: {len(ks)} rows, {len(ivs.face)} intervals, "
                      f"{ivs.stats['shadow_queries']} light planes")
     ctx.intervals = ivs
-    _outlines(ctx)
