@@ -13,6 +13,7 @@ from .halftone import roster
 from .raycast import RayScene
 from .raylines import front_facing_edges, visible_edge_segments
 from .shading import needs_shadow_rays, spot_lighting, spot_tone
+from .wireframe import edge_segments
 
 # Outline samples per symbol spacing along each drawn edge (eye-ray outline).
 OUTLINE_SAMPLES_PER_SPACING = 4
@@ -64,7 +65,12 @@ def outline_lines(ctx, rays: RayScene):
         return
     ids = scene.drawn_edges(tangent=st.tangent_edges)
     if not ctx.effect_on("hidden_lines"):
-        ids = front_facing_edges(scene, camera, ids)
+        # The planner proved back-face culling exact (docs/effects.md): no eye ray along the edges.
+        seg, kept = edge_segments(scene, camera, front_facing_edges(scene, camera, ids))
+        ctx.lines[LAYER_OUTLINE] = seg
+        ctx.line_attrs[LAYER_OUTLINE] = {"edge": kept}
+        ctx.notes.append("outline: front-facing material lines (hidden-line removal skipped by the plan)")
+        return
     step = ctx.spacing_model / OUTLINE_SAMPLES_PER_SPACING
     seg, eid = visible_edge_segments(scene, camera, rays, ids, step)
     ctx.lines[LAYER_OUTLINE] = seg
@@ -82,7 +88,7 @@ def shadow_outline_lines(ctx):
     except ImportError:
         ctx.notes.append("shadow outlines: engine/shadows.py is not available; tone only")
         return
-    lights = [L for i, L in enumerate(ctx.lights) if ctx.effect_on("cast_shadows", i)]
+    lights = [L for i, L in enumerate(ctx.lights) if ctx.effect_on("shadow_outlines", i)]
     if lights:
         ctx.lines[LAYER_SHADOW] = shadow_outlines(ctx.scene, ctx.camera, lights, method=st.shadow_outlines,
                                                   segment_length=st.segment_length)

@@ -11,7 +11,7 @@ Effects (ctx.effect_on, docs/effects.md) handled here:
 - falloff (per light): off -> factor 1 (the point light acts as a direction for its intensity);
 - surface_tones: off -> eq. 6 not applied (H as from the light terms);
 - extra_lights (per light): off -> the light is dropped from the sums (its share is given to the
-  others, eq. 3-4 over the kept lights) and reported unlit; light 0 is never dropped;
+  others, eq. 3-4 over the kept lights) and reported unlit; the planner never drops them all;
 - cast_shadows / self_shadow (per light): both off -> no shadow ray is needed (`needs_shadow_rays`).
 """
 
@@ -29,10 +29,13 @@ def _effect(ctx, name, light=None):
 
 
 def kept_lights(lights, ctx=None):
-    """(L,) bool: lights that take part (extra_lights may drop lights 1.. with a planner note)."""
+    """(L,) bool: lights that take part (extra_lights may drop any but the strongest light, with a
+    planner note; the planner never drops them all)."""
     keep = np.ones(len(lights), dtype=bool)
-    for i in range(1, len(lights)):
+    for i in range(len(lights)):
         keep[i] = _effect(ctx, "extra_lights", i)
+    if len(lights) and not keep.any():
+        keep[:] = True
     return keep
 
 
