@@ -181,8 +181,6 @@ def need_falloff(f: SceneFacts, i):
 def need_surface_tones(f: SceneFacts, _):
     if not f.draws_tone:
         return _na_no_tone(f)
-    if f.all_symbols_zero:
-        return _no_symbols(f)
     ts = f.settings.tone
     if ts.flight == 1.0 and ts.ftone == 0.0 and bool((f.tones == 1.0).all()):
         return Verdict(False, "every tone is 1 with FLIGHT=1 and FTONE=0, so eq. 6 is the identity")

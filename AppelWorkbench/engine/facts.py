@@ -20,8 +20,10 @@ TONE_METHODS = ("points", "cutting-planes", "light-rays")
 LINE_ONLY_METHODS = ("wireframe",)
 SHADING_METHODS = ("points", "cutting-planes")     # the candidates of the method choice
 
-# The smallest change of symbol size a pen plotter draws: one HPGL plotter unit (0.025 mm).
+# The smallest change of symbol size a pen plotter draws: one HPGL plotter unit (0.025 mm); a tone
+# step is that over Hs, and never more than MAX_TONE_STEP of Hs (tiny symbols keep a fine step).
 PLOTTER_STEP_MM = 0.025
+MAX_TONE_STEP = 0.01
 # Appel: "the dot spacing should be at least seventy dots to the inch" for tones to fuse.
 FUSION_SPACING_MM = 25.4 / 70.0
 # Shadows are legible by tone alone when their caster spans at least this many spacings on the page.
@@ -90,9 +92,9 @@ class SceneFacts:
     # ---- tone laws (eq. 1-6) ----------------------------------------------------------------------
     @cached_property
     def tone_step(self):
-        """One tone step, relative to Hs: one plotter unit over the largest symbol on the page."""
+        """One tone step, relative to Hs: one plotter unit over the largest symbol on the page, at most 1%."""
         hs_mm = self.settings.max_symbol * self.settings.spacing_mm
-        return PLOTTER_STEP_MM / hs_mm
+        return min(PLOTTER_STEP_MM / hs_mm, MAX_TONE_STEP)
 
     @cached_property
     def tones(self):

@@ -11,7 +11,7 @@ from AppelWorkbench.engine.scene import KIND_SOLID, Camera, Light, Scene, SceneO
 from AppelWorkbench.engine.tone import ToneSettings
 
 VIEW = (1.0, -2.0, 1.5)
-LIGHT = (0.3, -0.5, 1.0)
+LIGHT = (-0.8, -0.4, 0.6)
 
 
 @dataclass
@@ -58,9 +58,9 @@ def scenes():
         PlanScene("one_box", P.box(), cam, sun),
         PlanScene("one_sphere", P.uv_sphere(n_lat=12, n_lon=24), cam, sun),
         PlanScene("box_on_plate", P.box_on_plate(), cam, sun),
-        # Lit along the line through both boxes (+x): A shadows B's face toward it.
-        PlanScene("two_boxes_along", two_boxes(), Camera.orthographic((0.2, -1.0, 0.6)),
-                  [Light(direction=(-1.0, -0.05, 0.02))]),
+        # Lit along the line through both boxes (from +x): B shadows A's face toward it.
+        PlanScene("two_boxes_along", two_boxes(), Camera.orthographic((0.6, -1.0, 0.5)),
+                  [Light(direction=(1.0, -0.1, 0.15))]),
         # The same boxes lit from above: neither can shadow the other.
         PlanScene("two_boxes_above", two_boxes(), Camera.orthographic((0.2, -1.0, 0.6)),
                   [Light(direction=(0.1, -0.2, 1.0))]),
@@ -75,7 +75,7 @@ def scenes():
                   [Light(direction=LIGHT, intensity=1.0), Light(direction=(-1.0, -0.3, 0.4), intensity=0.6)]),
         PlanScene("tones_all_ones", toned_boxes((1.0, 1.0)), cam, sun),
         PlanScene("tones_mixed", toned_boxes((0.5, 1.0)), cam, sun),
-        PlanScene("l_prism", l_prism(), Camera.orthographic((0.4, -1.0, 0.5)), [Light(direction=(1.0, -0.3, 0.8))]),
+        PlanScene("l_prism", l_prism(), Camera.orthographic((0.4, -1.0, 0.5)), [Light(direction=(-1.0, -0.3, 0.8))]),
         PlanScene("no_light_influence", P.box(), cam, sun,
                   RenderSettings(method="points", spacing_mm=4.0, tone=ToneSettings(flight=0.0, ftone=0.0))),
         PlanScene("dense_box_on_plate", P.box_on_plate(), cam, sun,

@@ -103,7 +103,7 @@ EXPECTED = {
     "tones_all_ones": {"surface_tones": False, "hidden_lines": True},
     "tones_mixed": {"surface_tones": True},
     "l_prism": {"self_shadow": True, "cast_shadows": False, "hidden_lines": True},
-    "no_light_influence": {"tone": False, "surface_tones": False, "cast_shadows": False},
+    "no_light_influence": {"tone": False, "surface_tones": True, "cast_shadows": False},
     "dense_box_on_plate": {"shadow_outlines": False, "cast_shadows": True},
     "box_on_plate_hidden": {"hidden_layer": True},
 }
