@@ -121,8 +121,12 @@ def _extract_one(acc, item, linear, tess):
     verts = np.asarray(coords, dtype=np.float64).reshape(-1, 3)
     if not np.all(np.isfinite(verts)):
         raise InputError(f"object {item.name!r} has NaN or infinite coordinates; fix the model")
+    planar = [_is_planar(f) for f in faces]
+    plane_normal = {}   # B-rep normal of each planar face (constant over the face)
     for i, face in enumerate(faces):
-        face_tris[i] = _orient_like_brep(face, face_tris[i], verts)
+        face_tris[i], nb = _orient_like_brep(face, face_tris[i], verts)
+        if planar[i] and nb is not None:
+            plane_normal[i] = nb
     base = acc.n_vertices
 
     for kind, face_ids in groups:
@@ -136,7 +140,7 @@ def _extract_one(acc, item, linear, tess):
             tris = face_tris[i]
             if len(tris) == 0:
                 continue
-            if _is_planar(faces[i]):
+            if planar[i]:
                 loops = _boundary_loops(tris, verts)
                 f = len(acc.faces)
                 acc.faces.append([[base + v for v in loop] for loop in loops])
@@ -150,7 +154,8 @@ def _extract_one(acc, item, linear, tess):
             acc.triangles.append(tris + base)
         if kind == KIND_SOLID:
             _orient_outward(acc, first_face, first_chunk, verts, base)
-        acc.tangent.extend((obj_index, a, b) for a, b in _tangent_pairs(faces, face_ids, tess.tangent_angle))
+        acc.tangent.extend((obj_index, a, b) for a, b in _tangent_pairs(faces, face_ids, plane_normal,
+                                                                                  tess.tangent_angle))
     acc.vertices.append(verts)
     acc.n_vertices += len(verts)
 
@@ -203,9 +208,9 @@ def _is_planar(face):
 
 def _orient_like_brep(face, tris, verts):
     """Triangles of one face turned so their normal agrees with the B-rep face normal (which
-    includes the face's Orientation) at the centroid of the largest triangle."""
+    includes the face's Orientation) at the centroid of the largest triangle; and that normal."""
     if len(tris) == 0:
-        return tris
+        return tris, None
     n = np.cross(verts[tris[:, 1]] - verts[tris[:, 0]], verts[tris[:, 2]] - verts[tris[:, 0]])
     k = int(np.argmax(np.einsum("ij,ij->i", n, n)))
     c = verts[tris[k]].mean(axis=0)
@@ -215,10 +220,11 @@ def _orient_like_brep(face, tris, verts):
         u, v = face.Surface.parameter(FreeCAD.Vector(*c))
         nb = face.normalAt(u, v)
     except Exception:
-        return tris
-    if float(n[k] @ np.array([nb.x, nb.y, nb.z])) < 0:
-        return tris[:, ::-1].copy()
-    return tris
+        return tris, None
+    nb = np.array([nb.x, nb.y, nb.z])
+    if float(n[k] @ nb) < 0:
+        return tris[:, ::-1].copy(), nb
+    return tris, nb
 
 
 def _boundary_loops(tris, verts):
@@ -273,9 +279,12 @@ def _orient_outward(acc, first_face, first_chunk, verts, base):
         acc.triangles[k] = acc.triangles[k][:, ::-1].copy()
 
 
-def _tangent_pairs(faces, face_ids, max_angle):
+def _tangent_pairs(faces, face_ids, plane_normal, max_angle):
     """Pairs (i, j) of B-rep faces of one group that meet tangentially (G1) along a shared edge:
-    the surface normals agree, up to sign, at three points along the edge."""
+    the surface normals agree, up to sign, at three points along the edge. plane_normal: the
+    constant normals of planar faces (no surface projection needed for those)."""
+    import FreeCAD
+
     owner = defaultdict(list)
     edge_of = {}
     for i in face_ids:
@@ -285,6 +294,14 @@ def _tangent_pairs(faces, face_ids, max_angle):
                 owner[h].append(i)
                 edge_of[h] = e
     cos_max = np.cos(max_angle)
+
+    def normal(i, p):
+        if i in plane_normal:
+            return plane_normal[i]
+        u, v = faces[i].Surface.parameter(p)
+        n = faces[i].normalAt(u, v)
+        return np.array([n.x, n.y, n.z])
+
     pairs = set()
     for h, fs in owner.items():
         if len(fs) != 2 or (min(fs), max(fs)) in pairs:
@@ -294,14 +311,13 @@ def _tangent_pairs(faces, face_ids, max_angle):
             continue
         t0, t1 = edge.ParameterRange
         ok = True
-        for s in (0.25, 0.5, 0.75):
+        for s in (0.5, 0.25, 0.75):     # the middle first: most edges fail there
             p = edge.valueAt(t0 + s * (t1 - t0))
-            n = []
-            for i in fs:
-                u, v = faces[i].Surface.parameter(p)
-                n.append(faces[i].normalAt(u, v))
-            if abs(n[0].dot(n[1])) < cos_max * n[0].Length * n[1].Length:
+            a, b = normal(fs[0], p), normal(fs[1], p)
+            if abs(float(a @ b)) < cos_max * np.linalg.norm(a) * np.linalg.norm(b):
                 ok = False
+                break
+            if fs[0] in plane_normal and fs[1] in plane_normal:
                 break
         if ok:
             pairs.add((min(fs), max(fs)))

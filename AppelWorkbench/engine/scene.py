@@ -339,25 +339,44 @@ class Scene:
         scene._build_edges(tangent_pairs)
         return scene
 
+    def _loop_edges(self, loops):
+        """For the given loop indices: (vertex, next vertex in its loop, position of its loop in
+        `loops`) for every loop vertex, in loop order (vectorized over the ragged arrays)."""
+        loops = np.asarray(loops, dtype=np.int64)
+        start = self.loop_start[loops]
+        lens = self.loop_start[loops + 1] - start
+        total = int(lens.sum())
+        which = np.repeat(np.arange(len(loops)), lens)
+        pos = np.arange(total) - np.repeat(np.cumsum(lens) - lens, lens)
+        base = start[which]
+        cur = self.loop_verts[base + pos]
+        nxt = self.loop_verts[base + (pos + 1) % lens[which]] if total else cur
+        return cur, nxt, which
+
     def _compute_planes(self):
         """Newell's method on each outer loop: robust unit normal, plane offset through the centroid."""
+        if self.n_faces == 0:
+            return
         v = self.vertices
-        for f in range(self.n_faces):
-            outer = self.face_loops(f)[0]
-            p = v[outer]
-            q = np.roll(p, -1, axis=0)
-            n = np.array([
-                np.sum((p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2])),
-                np.sum((p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0])),
-                np.sum((p[:, 0] - q[:, 0]) * (p[:, 1] + q[:, 1])),
-            ])
-            ln = np.linalg.norm(n)
-            if ln == 0 or not np.isfinite(ln):
-                self.warnings.append(f"face {f} has zero area; it is kept but never drawn or hit")
-                continue
-            n /= ln
-            self.face_normal[f] = n
-            self.face_offset[f] = float(n @ p.mean(axis=0))
+        cur, nxt, face = self._loop_edges(self.face_loop_start[:-1])
+        p, q = v[cur], v[nxt]
+        terms = np.stack([(p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2]),
+                          (p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0]),
+                          (p[:, 0] - q[:, 0]) * (p[:, 1] + q[:, 1])], axis=1)
+        n = np.zeros((self.n_faces, 3))
+        centroid = np.zeros((self.n_faces, 3))
+        np.add.at(n, face, terms)
+        np.add.at(centroid, face, p)
+        counts = np.bincount(face, minlength=self.n_faces)
+        ln = np.linalg.norm(n, axis=1)
+        ok = (ln > 0) & np.isfinite(ln)
+        for f in np.nonzero(~ok)[0]:
+            self.warnings.append(f"face {f} has zero area; it is kept but never drawn or hit")
+        n[ok] /= ln[ok, None]
+        n[~ok] = 0.0
+        centroid[ok] /= counts[ok, None]
+        self.face_normal = n
+        self.face_offset = np.where(ok, np.einsum("ij,ij->i", n, centroid), 0.0)
 
     def _triangulate(self):
         tris, tf = [], []
@@ -388,19 +407,11 @@ class Scene:
 
     def _build_edges(self, tangent_pairs=()):
         """Unique undirected edges of the polygon loops, their faces, and a class per edge."""
-        a_list, b_list, f_list = [], [], []
-        for f in range(self.n_faces):
-            for loop in self.face_loops(f):
-                if len(loop) < 2:
-                    continue
-                a_list.append(loop)
-                b_list.append(np.roll(loop, -1))
-                f_list.append(np.full(len(loop), f, dtype=np.int32))
-        if not a_list:
+        loop_face = np.repeat(np.arange(self.n_faces, dtype=np.int32), np.diff(self.face_loop_start))
+        a, b, which = self._loop_edges(np.arange(len(self.loop_start) - 1))
+        if len(a) == 0:
             return
-        a = np.concatenate(a_list)
-        b = np.concatenate(b_list)
-        fa = np.concatenate(f_list)
+        fa = loop_face[which]
         keep = a != b
         a, b, fa = a[keep], b[keep], fa[keep]
         lo, hi = np.minimum(a, b), np.maximum(a, b)
