@@ -172,3 +172,32 @@ def test_method_choices_follow_the_methods_table():
     assert r.returncode == 0
     for m in METHODS:
         assert m in r.stdout
+
+
+def test_perspective_view_point_light_and_symbols_json(tmp_path):
+    """A cube of a BREP file seen in perspective: each corner lands where screen = (x, y) f / (f - z)
+    puts it, computed here from the eye by hand."""
+    import Part
+
+    brep = tmp_path / "cube.brep"
+    Part.makeBox(10, 10, 10).exportBrep(str(brep))
+    eye, target = np.array([40.0, -30.0, 25.0]), np.array([5.0, 5.0, 5.0])
+    r = appel("render", brep, "--perspective", "--eye", "40,-30,25", "--target", "5,5,5", "--point-light",
+              "30,-20,40@2", "-o", tmp_path, "--lines-json", tmp_path / "l.json", "--symbols-json",
+              tmp_path / "s.json")
+    assert r.returncode == 0, r.stderr
+    lines = json.loads((tmp_path / "l.json").read_text())
+    syms = json.loads((tmp_path / "s.json").read_text())
+    assert "spacing_model_mm" in syms and isinstance(syms["sites"], list)
+    z = (eye - target) / np.linalg.norm(eye - target)
+    x = np.cross([0, 0, 1], z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    f = np.linalg.norm(eye - target)
+    corners = np.array([[i, j, k] for i in (0, 10) for j in (0, 10) for k in (0, 10)], float)
+    q = corners - target
+    screen = np.stack([q @ x, q @ y], axis=1) * (f / (f - q @ z))[:, None]
+    ends = np.asarray(lines["visible"], float).reshape(-1, 2)
+    assert len(lines["visible"]) == 12
+    for p in ends:
+        assert np.min(np.linalg.norm(screen - p, axis=1)) < 1e-9
