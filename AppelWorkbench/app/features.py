@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import FreeCAD
 
-from ..engine.errors import AppelError, InputError
+from ..engine.errors import AppelError, CoreMissingError, InputError
 from ..engine.halftone import SYMBOLS
 from ..engine.scene import Camera, Light
 from . import techdraw
@@ -147,6 +147,11 @@ class ShadedView:
     def execute(self, obj):
         try:
             result, self.pending = getattr(self, "pending", None) or render_view(obj), None
+        except CoreMissingError:
+            from .core_setup import missing_message
+            obj.Status = missing_message()     # the exact command, never an import error
+            FreeCAD.Console.PrintError(f"{obj.Label}: {obj.Status}\n")
+            return
         except AppelError as e:
             obj.Status = str(e)
             FreeCAD.Console.PrintError(f"{obj.Label}: {e}\n")
