@@ -47,11 +47,11 @@ class Sheet:
         return (0.5 * (x0 + x1), 0.5 * (y0 + y1))
 
 
-# Areas: inside the frame (10 mm left/right/bottom, 20 mm top, measured on the exported PDF), above
-# the title block, with 2 mm to spare.
+# Areas: inside the frame and above the title block, 2 mm to spare (frames measured on the exported
+# PDFs: A4 x 10..287, y 10..190, title block top 48; A3 x 20..410, y 10..287, title block top 70).
 SHEETS = {
     "A4": Sheet("A4", "A4_Landscape_ISO7200TD.svg", 297.0, 210.0, (12.0, 50.0, 285.0, 188.0)),
-    "A3": Sheet("A3", "A3_Landscape_ISO7200TD.svg", 420.0, 297.0, (12.0, 72.0, 408.0, 275.0)),
+    "A3": Sheet("A3", "A3_Landscape_ISO7200TD.svg", 420.0, 297.0, (22.0, 72.0, 408.0, 285.0)),
 }
 
 

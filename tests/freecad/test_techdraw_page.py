@@ -92,3 +92,18 @@ def test_title_block_is_filled_in_the_pdf(doc, tmp_path):
         rf, rb = region(f, ppm, x0, y0, x1, y1, 210.0), region(b, ppm, x0, y0, x1, y1, 210.0)
         assert (rf < 160).sum() > 20, (x0, y0)               # ink: the field has text
         assert np.count_nonzero((rf < 160) != (rb < 160)) > 20   # and not the template's placeholder
+
+
+@pytest.mark.parametrize("size", ["A4", "A3"])
+def test_sheet_area_is_the_free_space_inside_the_frame_above_the_title_block(doc, tmp_path, size):
+    sheet = techdraw.SHEETS[size]
+    page = techdraw.make_page(doc, size, name="Sheet" + size)
+    doc.recompute()
+    page_export.export_page(page, pdf=str(tmp_path / "s.pdf"))
+    img, ppm = pdf_grey(str(tmp_path / "s.pdf"))
+    x0, y0, x1, y1 = sheet.area
+    assert (region(img, ppm, x0, y0, x1, y1, sheet.height) < 128).sum() == 0   # nothing printed inside
+    # ... and the frame / title block lie within 3 mm beyond each edge of the area.
+    for r in ((x0 - 3, y0, x0, y1), (x1, y0, x1 + 3, y1), (x0, y1, x1, y1 + 3), (x0, y0 - 3, x1, y0)):
+        band = region(img, ppm, *r, sheet.height) < 128
+        assert band.mean(axis=0).max() > 0.4 or band.mean(axis=1).max() > 0.4, r   # A3: block is 45 % wide
