@@ -24,6 +24,10 @@ def camera_from_view(view=None):
     if view is None:
         gdoc = FreeCADGui.ActiveDocument
         view = getattr(gdoc, "ActiveView", None) if gdoc else None
+        if gdoc is not None and not hasattr(view, "getCameraOrientation"):
+            # A page (or other) window is in front: use the document's 3D view behind it.
+            views = gdoc.mdiViewsOfType("Gui::View3DInventor")
+            view = views[0] if views else None
     if view is None or not hasattr(view, "getCameraOrientation"):
         raise InputError("no 3D view is active; click into the 3D view of the model, then try again")
     rot = view.getCameraOrientation()

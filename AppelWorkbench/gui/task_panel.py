@@ -198,12 +198,10 @@ class ShadedViewPanel:
             self.apply(self.obj)
             recompute_with_progress(self.obj)
         except Cancelled:
-            doc.abortTransaction()
-            doc.recompute()
+            doc.abortTransaction()        # restores the properties and the page view alike
             return self.status("cancelled; nothing changed")
         except AppelError as e:
             doc.abortTransaction()
-            doc.recompute()
             return self.status(str(e))   # the panel stays open with the reason
         doc.commitTransaction()
         FreeCADGui.Control.closeDialog()
@@ -214,9 +212,13 @@ class ShadedViewPanel:
         return True
 
 
+current = None   # the open panel (for scripts and tests)
+
+
 def open_panel(obj):
+    global current
     if FreeCADGui.Control.activeDialog():
         FreeCADGui.Control.closeDialog()
-    panel = ShadedViewPanel(obj)
-    FreeCADGui.Control.showDialog(panel)
-    return panel
+    current = ShadedViewPanel(obj)
+    FreeCADGui.Control.showDialog(current)
+    return current

@@ -11,7 +11,8 @@ from pdf_raster import read_pgm
 
 def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artifacts):
     shot, pgm, hpgl = str(tmp_path / "page.png"), str(tmp_path / "page.pgm"), str(tmp_path / "v.hpgl")
-    rc, out, res = run_job("gui_shade", tmp_path, {"screenshot": shot, "screenshot_pgm": pgm, "hpgl": hpgl}, gui=True)
+    rc, out, res = run_job("gui_shade", tmp_path, {"screenshot": shot, "screenshot_pgm": pgm, "hpgl": hpgl,
+                                                         "pdf": str(tmp_path / "page.pdf")}, gui=True)
     assert rc == 0 and res.get("ok"), out[-3000:] + res.get("error", "")
     shutil.copy(shot, os.path.join(artifacts, "gui_shade_selection_page.png"))
     assert "AppelWorkbench" in res["workbenches"] and res["active"] == "AppelWorkbench"
@@ -24,6 +25,17 @@ def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artif
     assert res["shaded_views"] == 1 and res["status"] == "ok" and res["sources"] == ["Box", "Cyl"]
     assert np.allclose(res["view_dir"], np.ones(3) * [1, -1, 1] / np.sqrt(3), atol=1e-4)
     assert res["undo"][0] == "Shade selection" and res["after_undo"] == 0
+    # Set light from view (front view: toward the eye is -y), then the task panel's preview and OK.
+    assert np.allclose(res["light_from_front"], [0, -1, 0], atol=1e-6) and res["light_svg_changed"]
+    assert res["panel_open"] and res["preview"] and res["preview"][0] >= 200
+    assert res["spacing_before_ok"] == 2.0 and res["spacing_after_ok"] == 3.0 and res["panel_closed"]
+    assert res["panel_bad_entry"][0] is None and "must be numbers" in res["panel_bad_entry"][1]
+    assert res["undo_names"][:3] == ["Edit shaded view", "Set light from view", "Shade selection"]
+    assert res["pdf_size"] > 1000
+    assert res["cancelled_after"] is not None and res["cancelled_after"] < 3.0
+    msgs = res["messages_all"]
+    assert any("Wire is not a solid" in m for m in msgs) and any("camera is inside Box" in m for m in msgs), msgs
+    assert res["views_after_mistakes"] == 1
     # The screenshot: not blank, the paper where the page is, ink where the view is.
     img = read_pgm(open(pgm, "rb").read())
     assert img.std() > 10

@@ -82,8 +82,72 @@ try:
     importlib.import_module(FreeCAD.getExportType("hpgl")[0]).export([sv], P["hpgl"])
     out["hpgl_written"] = os.path.exists(P["hpgl"])
     out["messages"] = messages.open_messages()
-    # Undo removes the shaded view again (one transaction).
-    doc.undo()
+    # Set light from view: look from the front; the first light now falls along that view.
+    view.viewFront()
+    FreeCADGui.updateGui()
+    svg0 = sym.Symbol
+    FreeCADGui.Selection.clearSelection()
+    FreeCADGui.Selection.addSelection(sv)
+    FreeCADGui.runCommand("Appel_SetLightFromView")
+    L = sv.LightVectors[0]
+    out["light_from_front"] = [L.x, L.y, L.z]
+    out["light_svg_changed"] = sym.Symbol != svg0
+    # Edit lights: the task panel, a preview, then OK applies a new spacing in one transaction.
+    FreeCADGui.runCommand("Appel_EditLights")
+    from AppelWorkbench.gui import task_panel
+    panel = task_panel.current
+    out["panel_open"] = bool(FreeCADGui.Control.activeDialog()) and panel is not None
+    panel.form.spacing.setValue(3.0)
+    panel.update_preview()
+    pm = panel.form.preview.pixmap()
+    out["preview"] = [pm.width(), pm.height()] if pm is not None and not pm.isNull() else None
+    out["spacing_before_ok"] = sv.Spacing.Value          # the preview does not change the view
+    panel.form.lightsTable.item(0, 1).setText("not a number")
+    out["panel_bad_entry"] = (panel.accept(), panel.form.statusLabel.text())
+    panel.form.lightsTable.item(0, 1).setText("0.3")
+    panel.accept()
+    out["spacing_after_ok"] = sv.Spacing.Value
+    out["panel_closed"] = not FreeCADGui.Control.activeDialog()
+    out["undo_names"] = list(doc.UndoNames)
+    # Export page through the command's writer (the GUI route: TechDrawGui on the shown page).
+    from AppelWorkbench.gui import commands
+    commands.export_page_to(page, P["pdf"])
+    out["pdf_size"] = os.path.getsize(P["pdf"])
+    # Progress with Cancel: a slow job returns at once when Cancel is pressed.
+    import time
+    from AppelWorkbench.gui.progress import Cancelled, run_with_progress
+
+    def press_cancel():
+        for w in QtGui.QApplication.topLevelWidgets():
+            if isinstance(w, QtGui.QProgressDialog) and w.isVisible():
+                w.cancel()
+    QtCore.QTimer.singleShot(900, press_cancel)
+    t0 = time.monotonic()
+    try:
+        run_with_progress("Appel", "slow", time.sleep, 6.0)
+        out["cancelled_after"] = None
+    except Cancelled:
+        out["cancelled_after"] = time.monotonic() - t0
+    # More mistakes: a wire (no faces) selected; a perspective eye inside the box.
+    wire = doc.addObject("Part::Feature", "Wire")
+    import Part
+    wire.Shape = Part.makeCircle(5)
+    doc.recompute()
+    FreeCADGui.Selection.clearSelection()
+    FreeCADGui.Selection.addSelection(wire)
+    FreeCADGui.runCommand("Appel_ShadeSelection")
+    view.setCameraType("Perspective")
+    view.viewIsometric()
+    cam = view.getCameraNode()
+    cam.position.setValue(20, 15, 12)
+    FreeCADGui.Selection.clearSelection()
+    FreeCADGui.Selection.addSelection(box)
+    FreeCADGui.runCommand("Appel_ShadeSelection")
+    out["messages_all"] = messages.open_messages()
+    out["views_after_mistakes"] = len([o for o in doc.Objects if type(getattr(o, "Proxy", None)).__name__ == "ShadedView"])
+    # Undo (x4: edit, light, ... shade) removes the shaded view again (one transaction each).
+    for _ in range(len(doc.UndoNames)):
+        doc.undo()
     out["after_undo"] = len([o for o in doc.Objects if type(getattr(o, "Proxy", None)).__name__ == "ShadedView"])
     out["ok"] = True
 except Exception:
