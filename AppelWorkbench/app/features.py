@@ -34,7 +34,7 @@ def _methods():
 
 
 def _default_method(methods):
-    for m in ("points", "cutting-planes", "lines", "wireframe"):
+    for m in ("cutting-planes", "points", "lines", "wireframe"):   # as the demo: best first
         if m in methods:
             return m
     return methods[0]
@@ -350,9 +350,14 @@ def _update_part_view(v, obj, result):
     v.XDirection = FreeCAD.Vector(*map(float, x))
     v.ScaleType = "Custom"
     v.Scale = float(result.transform.scale)
-    v.Perspective = cam.is_perspective
     if cam.is_perspective:
-        v.Focus = float(cam.distance)
+        # TechDraw's own perspective (Perspective/Focus) frames are not pinned down against ours: say
+        # so rather than place a view that does not match.
+        result.notes.append("the part view needs an orthographic camera; it is hidden while Perspective is on")
+        obj.Notes = list(obj.Notes) + [result.notes[-1]]
+        v.Visibility = False
+        return
+    v.Visibility = True
     # TechDraw centres a part view on the centre of the shape's extent in the view frame.
     p = cam.project(result.scene.vertices[np.unique(result.scene.loop_verts)])
     c = 0.5 * (p.min(axis=0) + p.max(axis=0))
