@@ -203,14 +203,16 @@ def test_a_rotated_scene_gets_the_same_plan():
 
 # ---- the proofs: render with the planner against forced / skipped effects -------------------------
 needs_points = pytest.mark.skipif("points" not in METHODS, reason="the points method has not landed yet")
+# The proofs run on both shading methods where installed (two ways to the same answer).
+PROOF_METHODS = [m for m in ("points", "cutting-planes") if m in METHODS] or ["points"]
 _RENDERS = {}
 
 
-def render_scene(name, force=(), skip=()):
-    key = (name, tuple(force), tuple(skip))
+def render_scene(name, force=(), skip=(), method="points"):
+    key = (name, tuple(force), tuple(skip), method)
     if key not in _RENDERS:
         s = SCENES[name]
-        st = s.with_settings(force=tuple(force), skip=tuple(skip)).settings
+        st = s.with_settings(force=tuple(force), skip=tuple(skip), method=method).settings
         _RENDERS[key] = render(s.scene, s.camera, s.lights, st)
     return _RENDERS[key]
 
@@ -222,7 +224,7 @@ def _canon(seg):
     return seg[np.lexsort(seg.T[::-1])]
 
 
-def drawing_difference(a, b, ignore_layers=()):
+def drawing_difference(a, b, ignore_layers=(), compare_clip=True):
     """(largest symbol-size difference relative to Hs, list of layers whose lines differ)."""
     sa, sb = a.sites, b.sites
     ha = np.zeros(0) if sa is None else np.where(np.asarray(sa["face"]) >= 0, sa["h"], 0.0)
@@ -233,6 +235,11 @@ def drawing_difference(a, b, ignore_layers=()):
         dh = float(max(np.max(ha, initial=0.0), np.max(hb, initial=0.0)))   # one side has no symbols
     else:
         dh = float(np.max(np.abs(ha - hb), initial=0.0))
+        ca, cb = sa.get("clip"), sb.get("clip")
+        if not compare_clip:
+            pass
+        elif (ca is None) != (cb is None) or (ca is not None and not np.allclose(ca, cb, rtol=0, atol=1e-9)):
+            dh = max(dh, 1.0)   # the symbols are clipped differently (cutting planes)
     layers = []
     for name in sorted(set(a.lines) | set(b.lines)):
         if name in ignore_layers:
@@ -258,11 +265,12 @@ SKIPS = _skips()
 
 
 @needs_points
+@pytest.mark.parametrize("method", PROOF_METHODS)
 @pytest.mark.parametrize("name,effect,light", SKIPS, ids=[f"{n}-{e}-{l}" for n, e, l in SKIPS])
-def test_forcing_a_skipped_effect_on_gives_the_same_drawing(name, effect, light):
-    base = render_scene(name)
+def test_forcing_a_skipped_effect_on_gives_the_same_drawing(name, effect, light, method):
+    base = render_scene(name, method=method)
     who = effect if light is None else f"{effect}:{light}"
-    forced = render_scene(name, force=(who,))
+    forced = render_scene(name, force=(who,), method=method)
     assert forced.plan.enabled(effect, light)
     kind = BY_NAME[effect].skip_kind
     step = base.plan.facts.tone_step
@@ -270,7 +278,9 @@ def test_forcing_a_skipped_effect_on_gives_the_same_drawing(name, effect, light)
         dh, layers = drawing_difference(base, forced)
         assert dh <= 1e-9 and layers == [], (dh, layers)
     elif kind == "bound":
-        dh, layers = drawing_difference(base, forced)
+        # Cutting planes clip symbol arms at every interval end; a dropped light's shadow edges are no
+        # longer interval ends, so only the sizes are bounded there (docs/effects.md).
+        dh, layers = drawing_difference(base, forced, compare_clip=effect != "extra_lights")
         bound = 0.5 * step if effect == "falloff" else step
         assert dh < bound and layers == [], (dh, bound, layers)
     else:   # judgement: shadow outlines dispensed at dense spacing; only their layer may differ
@@ -304,13 +314,14 @@ def _method_draws(effect):
 
 
 @needs_points
+@pytest.mark.parametrize("method", PROOF_METHODS)
 @pytest.mark.parametrize("effect,light,name", KEEPS, ids=[f"{n}-{e}" for e, _, n in KEEPS])
-def test_skipping_a_kept_effect_changes_the_drawing(effect, light, name):
+def test_skipping_a_kept_effect_changes_the_drawing(effect, light, name, method):
     if not _method_draws(effect):
         pytest.skip(f"the module that draws {effect} has not landed yet")
-    base = render_scene(name)
+    base = render_scene(name, method=method)
     assert base.plan.enabled(effect, light), base.plan.decision(effect, light)
     who = effect if light is None else f"{effect}:{light}"
-    skipped = render_scene(name, skip=(who,))
+    skipped = render_scene(name, skip=(who,), method=method)
     dh, layers = drawing_difference(base, skipped)
     assert dh > 1e-6 or layers, f"skipping {who} on {name} left the drawing unchanged"
