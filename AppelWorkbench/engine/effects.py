@@ -17,17 +17,19 @@ from .facts import FUSION_SPACING_MM, LEGIBLE_SPACINGS, SHADING_METHODS, SceneFa
 # ---- the cost model (seconds per unit of work), stated until measured -----------------------------
 # Calibrated from bench/bench_plan.py (bench/results/plan.json, "calibration") on this 2-core machine.
 COST = {
-    "eye_ray_s": 4.0e-7,          # one eye ray and its spot bookkeeping (points method)
-    "shadow_ray_s": 3.0e-7,       # one shadow ray toward one light
-    "shade_spot_s": 1.5e-7,       # tone laws per spot and light (numpy, eq. 1-5)
+    "eye_ray_s": 3.0e-6,          # points: one roster spot's eye ray, hit point and bookkeeping
+    "shadow_ray_s": 2.5e-6,       # one shadow ray toward one light, with the lit-side test
+    "shade_spot_s": 3.0e-7,       # tone laws per spot and light (numpy, eq. 1-5)
     "tone_spot_s": 2.0e-8,        # eq. 6 per spot
     "falloff_spot_s": 3.0e-8,     # (D_ref/D)^2 per spot and point light
-    "symbol_s": 3.0e-6,           # one symbol placed on the page (Python)
+    "symbol_s": 1.3e-5,           # one symbol placed on the page (Python)
+    "clipped_symbol_s": 2.8e-5,   # one clipped symbol (cutting planes)
+    "outline_sample_s": 3.0e-6,   # one eye ray along a drawn edge (outline by eye rays)
     "edge_qi_s": 2.0e-5,          # hidden-line removal per drawn edge (QI)
     "outline_edge_s": 3.0e-5,     # shadow outline per drawn edge and light
     "hidden_seg_s": 2.0e-6,       # one hidden segment placed on a layer
-    "plane_face_s": 5.0e-8,       # cutting planes: one plane against one face it meets
-    "interval_spot_s": 1.0e-6,    # cutting planes: one symbol from the row's intervals
+    "plane_face_s": 5.0e-7,       # cutting planes: one row plane against one face
+    "interval_spot_s": 3.5e-6,    # cutting planes: one roster spot from the row's intervals
 }
 
 
@@ -145,10 +147,8 @@ def need_shadow_outlines(f: SceneFacts, i):
     if f.shadow_free(i):
         return Verdict(False, f"no shadow from {_light(i)} can fall on a visible face, so there is no outline")
     # Appel: "if symbol density could be large outlining the shadows could be dispensed with".
-    casters = set(f.self_hiders)
-    for pair in f.light_pairs(i) or [(o, o) for o in range(len(f.scene.objects))]:
-        casters.update(pair)
-    smallest = min((f.object_page_size(o) for o in casters), default=float("inf"))
+    # Every object may cast (the planner looks for one overlap only): the smallest decides.
+    smallest = min((f.object_page_size(o) for o in range(len(f.scene.objects))), default=float("inf"))
     sp = f.settings.spacing_mm
     if sp <= FUSION_SPACING_MM and smallest >= LEGIBLE_SPACINGS * sp:
         return Verdict(False, f"spacing {sp:g} mm is dense (>= 70 symbols per inch) and every caster spans "
@@ -215,7 +215,8 @@ def _lit_spots(f, i):
 
 
 def cost_hidden_lines(f, _):
-    return f.n_drawn_edges * COST["edge_qi_s"]
+    # The outline by eye rays along every drawn edge (the QI pass, when present, is cheaper).
+    return max(f.n_outline_samples * COST["outline_sample_s"], f.n_drawn_edges * COST["edge_qi_s"])
 
 
 def cost_tone(f, _):
@@ -272,17 +273,17 @@ BY_NAME = {e.name: e for e in EFFECTS}
 
 # ---- the method choice: points or cutting planes, by the cost model --------------------------------
 def method_cost(f: SceneFacts, method):
-    """Estimated time of a shading method with every effect on (seconds)."""
+    """Estimated time of a shading method with every effect on (seconds), drawing included."""
     L = max(len(f.lights), 1)
+    outline = cost_hidden_lines(f, None)
     if method == "points":
         return (f.n_roster * COST["eye_ray_s"] + f.n_hit * L * (COST["shadow_ray_s"] + COST["shade_spot_s"])
-                + f.n_hit * COST["symbol_s"])
+                + f.n_hit * COST["symbol_s"] + outline)
     if method == "cutting-planes":
         rows = (f.pic_max[1] - f.pic_min[1]) / f.spacing_model + 1
-        faces_met = max(f.scene.n_faces * min(1.0, 4.0 * f.spacing_model / max(2 * f.radius, 1e-300)), 1.0)
-        faces_met = min(float(f.scene.n_faces), faces_met + f.scene.n_faces ** 0.5)
-        return (rows * faces_met * (1 + L) * COST["plane_face_s"] + f.n_hit * COST["interval_spot_s"]
-                + f.n_hit * COST["symbol_s"])
+        return (rows * f.scene.n_faces * COST["plane_face_s"] * (1 + 0.5 * (L - 1))
+                + f.n_roster * COST["interval_spot_s"] + f.n_hit * L * COST["shade_spot_s"]
+                + f.n_hit * COST["clipped_symbol_s"] + outline)
     return 0.0
 
 

@@ -12,7 +12,8 @@ import numpy as np
 
 from .drawing import fit_transform
 from .scene import KIND_SHEET, Scene
-from .unobstructed import (GRAZE_REL, GRAZE_ROUNDED, Viewpoint, closed_objects, grazed_faces, object_label, object_faces, overlapping_pairs,
+from .unobstructed import (GRAZE_REL, GRAZE_ROUNDED, Viewpoint, closed_objects, grazed_faces, object_label,
+                           reflex_objects, object_faces, overlapping_pairs,
                            self_hiding_free)
 
 # Methods by what they draw (a method not listed draws lines only).
@@ -180,7 +181,8 @@ class SceneFacts:
     def self_free(self):
         """Per object: (level "exact"/"rounding"/None, why)."""
         closed = closed_objects(self.scene)
-        return [self_hiding_free(self.scene, o, bool(closed[o])) for o in range(len(self.scene.objects))]
+        reflex = reflex_objects(self.scene)
+        return [self_hiding_free(self.scene, o, bool(closed[o]), reflex) for o in range(len(self.scene.objects))]
 
     @cached_property
     def self_hiders(self):
@@ -205,7 +207,7 @@ class SceneFacts:
 
     @cached_property
     def eye_pairs(self):
-        return overlapping_pairs(self.scene, self.eye)
+        return overlapping_pairs(self.scene, self.eye, first_only=True)
 
     @cached_property
     def eye_grazed(self):
@@ -223,7 +225,7 @@ class SceneFacts:
 
     def light_pairs(self, i):
         if i not in self._light_pairs:
-            self._light_pairs[i] = overlapping_pairs(self.scene, self.light_view(i))
+            self._light_pairs[i] = overlapping_pairs(self.scene, self.light_view(i), first_only=True)
         return self._light_pairs[i]
 
     def light_grazed(self, i):
@@ -255,6 +257,18 @@ class SceneFacts:
     @cached_property
     def n_drawn_edges(self):
         return len(self.scene.drawn_edges(tangent=self.settings.tangent_edges))
+
+    @cached_property
+    def n_outline_samples(self):
+        """Eye-ray samples along the drawn edges (one per quarter spacing of projected length)."""
+        e = self.scene.edges[self.scene.drawn_edges(tangent=self.settings.tangent_edges)]
+        if len(e) == 0:
+            return 0.0
+        a = self.camera.project(self.scene.vertices[e[:, 0]])
+        b = self.camera.project(self.scene.vertices[e[:, 1]])
+        length = np.linalg.norm(b - a, axis=1)
+        length = length[np.isfinite(length)]
+        return float(np.sum(np.maximum(1.0, np.ceil(length / (self.spacing_model / 4.0)))))
 
     @cached_property
     def has_sheets(self):

@@ -22,6 +22,7 @@ GRAZE_REL = 1e-9
 # Convexity up to rounding: violations within this fraction of the object's size, and then lights and
 # eyes must stay GRAZE_ROUNDED (radians) off every face plane, far above the folds rounding can make.
 ROUNDING_REL = 1e-12
+REFLEX_REL = 1e-9
 GRAZE_ROUNDED = 1e-7
 # Separation margin between outlines seen from a viewpoint, relative to the outline extents.
 SEPARATION_REL = 1e-9
@@ -114,6 +115,30 @@ def _certain_orient_signs(v, tris, verts):
     return np.sign(det).astype(np.int8), certain, dist
 
 
+def reflex_objects(scene: Scene):
+    """Objects with an edge that is clearly reflex: the centroid of one adjacent face lies in front of
+    the other face's plane by more than REFLEX_REL of the scene size (far beyond rounding), so some
+    vertex does too and the object is not convex. O(edges), the cheap first test."""
+    counts = np.diff(scene.edge_face_start)
+    two = np.nonzero(counts == 2)[0]
+    if len(two) == 0 or scene.n_faces == 0:
+        return set()
+    f0 = scene.edge_faces[scene.edge_face_start[two]]
+    f1 = scene.edge_faces[scene.edge_face_start[two] + 1]
+    same = scene.face_object[f0] == scene.face_object[f1]
+    f0, f1 = f0[same], f1[same]
+    outer_start = scene.loop_start[scene.face_loop_start[:-1]]
+    outer_end = scene.loop_start[scene.face_loop_start[:-1] + 1]
+    sums = np.add.reduceat(scene.vertices[scene.loop_verts], outer_start, axis=0) if len(outer_start) else None
+    cen = sums / np.maximum(outer_end - outer_start, 1)[:, None]
+    tol = REFLEX_REL * max(2 * scene.radius(), 1e-300)
+    n, off = scene.face_normal, scene.face_offset
+    d01 = np.einsum("ij,ij->i", n[f0], cen[f1]) - off[f0]
+    d10 = np.einsum("ij,ij->i", n[f1], cen[f0]) - off[f1]
+    bad = (d01 > tol) | (d10 > tol)
+    return set(np.unique(scene.face_object[f0[bad]]).tolist())
+
+
 def object_label(scene: Scene, obj: int):
     """The object's name, with its index when several objects share the name."""
     name = scene.objects[obj].name
@@ -122,7 +147,7 @@ def object_label(scene: Scene, obj: int):
     return name
 
 
-def self_hiding_free(scene: Scene, obj: int, closed=None):
+def self_hiding_free(scene: Scene, obj: int, closed=None, reflex=None):
     """(level, why): level "exact" when no point of the object can be hidden by the object itself from
     a viewpoint it faces, by exact predicates: a closed convex solid (every vertex on or behind every
     face's plane, each face exactly planar) or an exactly flat sheet; "rounding" when that holds up to
@@ -143,6 +168,8 @@ def self_hiding_free(scene: Scene, obj: int, closed=None):
         return None, f"{label} is not a closed solid"
     else:
         what = "convex solid"
+        if obj in (reflex_objects(scene) if reflex is None else reflex):
+            return None, f"{label} is not convex (it has a reflex edge)"
     if len(tris) * len(verts) > CONVEXITY_BUDGET:
         return None, f"{label} is too large to prove convex cheaply"
     v = scene.vertices
@@ -279,11 +306,12 @@ def _separated(ha, hb, margin):
     return bool(np.any(lo_a > hi_b + margin) or np.any(lo_b > hi_a + margin))
 
 
-def overlapping_pairs(scene: Scene, view: Viewpoint, objects=None):
-    """Pairs of objects whose outlines, seen from the viewpoint, may overlap; None when some object is
-    not in front of the viewpoint's horizon (then any pair may overlap)."""
+def overlapping_pairs(scene: Scene, view: Viewpoint, objects=None, first_only=False):
+    """Pairs of objects whose outlines, seen from the viewpoint, may overlap (only the first one found
+    with first_only); None when some object is not in front of the viewpoint's horizon (then any pair
+    may overlap). Boxes first, convex hulls only for pairs whose boxes overlap."""
     objs = list(range(len(scene.objects))) if objects is None else list(objects)
-    hulls = {}
+    proj = {}
     for o in objs:
         verts = object_vertices(scene, o)
         if len(verts) == 0:
@@ -291,15 +319,28 @@ def overlapping_pairs(scene: Scene, view: Viewpoint, objects=None):
         q = project_from(scene, view, verts)
         if q is None:
             return None
-        hulls[o] = convex_hull_2d(q)
-    if not hulls:
+        proj[o] = q
+    if not proj:
         return []
-    extent = max(float(np.ptp(np.concatenate(list(hulls.values())), axis=0).max()), 1e-300)
+    lo = {o: q.min(axis=0) for o, q in proj.items()}
+    hi = {o: q.max(axis=0) for o, q in proj.items()}
+    extent = max(float(np.max(np.max(list(hi.values()), axis=0) - np.min(list(lo.values()), axis=0))), 1e-300)
     margin = SEPARATION_REL * extent
-    keys = sorted(hulls)
+    hulls = {}
+
+    def hull(o):
+        if o not in hulls:
+            hulls[o] = convex_hull_2d(proj[o])
+        return hulls[o]
+
+    keys = sorted(proj)
     pairs = []
     for i, a in enumerate(keys):
         for b in keys[i + 1:]:
-            if not _separated(hulls[a], hulls[b], margin):
+            if np.any(lo[a] > hi[b] + margin) or np.any(lo[b] > hi[a] + margin):
+                continue
+            if not _separated(hull(a), hull(b), margin):
                 pairs.append((a, b))
+                if first_only:
+                    return pairs
     return pairs
