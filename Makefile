@@ -9,7 +9,7 @@ CORE      := AppelWorkbench/_appel$(EXT)
 CPP_SRC   := $(shell find AppelWorkbench/cpp tests/cpp -name '*.cpp' -o -name '*.h') CMakeLists.txt
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: all deps venv build demo test test-cpp test-engine test-freecad test-sanitize fuzz bench clean gallery
+.PHONY: all deps venv build demo test test-cpp test-engine test-freecad test-sanitize fuzz bench clean gallery bench-venv bench-rays
 
 all: build
 
@@ -53,6 +53,19 @@ test-sanitize: venv
 
 gallery: build
 	$(PY) resources/examples/gallery.py
+
+# The bench venv: peers that need numpy 2 (embreex, ...) kept away from FreeCAD's numpy 1.24.
+BENCH_VENV := .venv-bench
+$(BENCH_VENV)/.stamp: bench/requirements.txt
+	$(PY) -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/pip install -q --disable-pip-version-check -r bench/requirements.txt
+	@touch $@
+
+bench-venv: $(BENCH_VENV)/.stamp
+
+# Ray engine throughput against embreex on the same rays (bench/results/rays.json).
+bench-rays: build bench-venv
+	$(PY) bench/bench_rays.py
 
 clean:
 	rm -rf $(BUILD) build-asan $(CORE) out

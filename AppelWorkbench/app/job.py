@@ -80,7 +80,7 @@ def parse_light(text, point=False):
 TOML_KEYS = {"input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
              "spacing", "scale", "method", "output", "name", "lines_json", "symbols_json", "symbol", "contrast",
              "flight", "ftone", "hidden", "tangent_edges", "linear_deflection", "angular_deflection", "png",
-             "force", "skip"}
+             "force", "skip", "light_rays"}
 
 
 def read_toml(path):
@@ -127,7 +127,8 @@ def job_from_settings(d) -> Job:
                               symbol=d.get("symbol") or RenderSettings.symbol, tone=tone,
                               hidden_lines=bool(d.get("hidden", False)),
                               tangent_edges=bool(d.get("tangent_edges", False)),
-                              force=tuple(_as_list(d.get("force"))), skip=tuple(_as_list(d.get("skip"))))
+                              force=tuple(_as_list(d.get("force"))), skip=tuple(_as_list(d.get("skip"))),
+                              light_rays=int(num("light_rays", RenderSettings.light_rays)))
     tess = Tessellation(linear=num("linear_deflection"), angular=num("angular_deflection", Tessellation.angular))
     if not d.get("input"):
         raise InputError("no input file; give a model (.FCStd, .step, .iges, .brep, .stl, .scad, .json)")

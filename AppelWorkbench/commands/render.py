@@ -31,6 +31,8 @@ def add_model_arguments(p):
     g = p.add_argument_group("picture")
     g.add_argument("--method", choices=sorted(METHODS) + ["auto"],
                    help="drawing method (default wireframe; auto: the planner picks the faster shading method)")
+    g.add_argument("--light-rays", type=int, metavar="N", help="rays of the random light-ray experiment "
+                   "(--method light-rays, default 1000)")
     g.add_argument("--spacing", type=float, metavar="MM", help="symbol spacing on the page in mm (default 2)")
     g.add_argument("--scale", type=float, metavar="S", help="page mm per model mm (default: fit an A4 page)")
     g.add_argument("--symbol", choices=list(SYMBOLS), help="halftone symbol (default plus)")
@@ -67,7 +69,7 @@ def settings_from_args(args):
     for key in ("input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
                 "method", "spacing", "scale", "symbol", "contrast", "flight", "ftone", "hidden", "tangent_edges",
                 "linear_deflection", "angular_deflection", "output", "name", "lines_json", "symbols_json", "png",
-                "force", "skip"):
+                "force", "skip", "light_rays"):
         v = getattr(args, key, None)
         if v is not None:
             d[key] = v

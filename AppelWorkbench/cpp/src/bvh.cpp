@@ -10,7 +10,9 @@ namespace {
 constexpr int kBins = 16;
 constexpr double kTraversalCost = 1.0;   // relative to one triangle test
 constexpr double kTriangleCost = 1.0;
-constexpr int kMedianDepth = 200;  // depth <= 200 + log2(n) < the traversal stack
+constexpr int kMedianDepth = 200;
+constexpr double kSliverRatio = 8;    // box half-area over piece area that makes a sliver
+constexpr double kSliverStop = 64;    // slivers are cut down to maxExtent / kSliverStop  // depth <= 200 + log2(n) < the traversal stack
 
 struct Task {
   int32_t node, begin, end, depth;
@@ -18,7 +20,74 @@ struct Task {
 
 Point3 Centroid(const Bounds3& b) { return (b.lo + b.hi) * 0.5; }
 
+// Sutherland-Hodgman: the part of polygon `in` with p[axis] <= c (keepBelow) or >= c.
+int ClipPolygon(const Point3* in, int n, int axis, double c, bool keepBelow, Point3* out) {
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    const Point3& a = in[i];
+    const Point3& b = in[(i + 1) % n];
+    const double da = keepBelow ? c - a[axis] : a[axis] - c;
+    const double db = keepBelow ? c - b[axis] : b[axis] - c;
+    if (da >= 0) out[m++] = a;
+    if ((da >= 0) != (db >= 0)) {
+      const double s = da / (da - db);
+      Point3 q = a + (b - a) * s;
+      q[axis] = c;
+      out[m++] = q;
+    }
+  }
+  return m;
+}
+
+void SplitRef(const Point3* poly, int n, int32_t prim, double maxExtent, int depth, std::vector<PrimRef>& out) {
+  Bounds3 box;
+  double mag = 0;
+  for (int i = 0; i < n; ++i) {
+    box.Grow(poly[i]);
+    mag = std::max(mag, MaxComponent(Abs(poly[i])));
+  }
+  const Vector3 ext = box.hi - box.lo;
+  const int axis = MaxDimension(ext);
+  // Split long pieces, and slivers whose box is much larger than the piece (fans of thin triangles).
+  Vector3 areaVec;
+  for (int i = 1; i + 1 < n; ++i) areaVec = areaVec + Cross(poly[i] - poly[0], poly[i + 1] - poly[0]);
+  const double area = 0.5 * Length(areaVec);
+  const bool sliver = box.HalfArea() > kSliverRatio * area && ext[axis] > maxExtent / kSliverStop;
+  if (depth == 0 || (ext[axis] <= maxExtent && !sliver)) {
+    // Clipped vertices carry interpolation rounding: grow the box by a bound of it.
+    const double g = 4 * Gamma(4) * mag;
+    box.lo = box.lo - Vector3(g, g, g);
+    box.hi = box.hi + Vector3(g, g, g);
+    out.push_back({box, prim});
+    return;
+  }
+  const double c = 0.5 * (box.lo[axis] + box.hi[axis]);
+  Point3 part[12];
+  for (int side = 0; side < 2; ++side) {
+    const int m = ClipPolygon(poly, n, axis, c, side == 0, part);
+    if (m >= 3) SplitRef(part, m, prim, maxExtent, depth - 1, out);
+  }
+}
+
 }  // namespace
+
+std::vector<PrimRef> SplitTriangles(const std::vector<Point3>& corners, double maxExtent, int maxDepth) {
+  std::vector<PrimRef> refs;
+  const size_t n = corners.size() / 3;
+  refs.reserve(n + n / 2);
+  for (size_t i = 0; i < n; ++i) {
+    Bounds3 box;
+    for (int k = 0; k < 3; ++k) box.Grow(corners[3 * i + k]);
+    const Vector3 ext = box.hi - box.lo;
+    const double area = 0.5 * Length(Cross(corners[3 * i + 1] - corners[3 * i], corners[3 * i + 2] - corners[3 * i]));
+    if (MaxComponent(ext) <= maxExtent && !(box.HalfArea() > kSliverRatio * area && MaxComponent(ext) > maxExtent / kSliverStop)) {
+      refs.push_back({box, static_cast<int32_t>(i)});
+      continue;
+    }
+    SplitRef(&corners[3 * i], 3, static_cast<int32_t>(i), maxExtent, maxDepth, refs);
+  }
+  return refs;
+}
 
 Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf) {
   Bvh bvh;

@@ -14,6 +14,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMaxStack = 256;
+constexpr double kSplitFraction = 32;  // references no longer than 1/32 of the scene diagonal
 
 // Exact sign of an edge function value v = p*q - r*s computed as fl(fl(p*q) - fl(r*s)).
 inline int EdgeSign(double v, double pq, double rs, double p, double q, double r, double s) {
@@ -172,25 +173,35 @@ Status RayScene::Build(const double* vertices, size_t nv, const int32_t* triangl
     maxFace = std::max(maxFace, triFace[i]);
   }
   auto V = [&](int32_t k) { return Point3(vertices[3 * k], vertices[3 * k + 1], vertices[3 * k + 2]); };
-  std::vector<Bounds3> boxes(nt);
+  std::vector<Point3> corners(3 * nt);
   faceNormal_.assign(static_cast<size_t>(maxFace + 1), Vector3());
+  Bounds3 all;
   for (size_t i = 0; i < nt; ++i) {
     const Point3 a = V(triangles[3 * i]), b = V(triangles[3 * i + 1]), c = V(triangles[3 * i + 2]);
-    boxes[i].Grow(a);
-    boxes[i].Grow(b);
-    boxes[i].Grow(c);
+    corners[3 * i] = a;
+    corners[3 * i + 1] = b;
+    corners[3 * i + 2] = c;
+    all.Grow(a);
+    all.Grow(b);
+    all.Grow(c);
     faceNormal_[triFace[i]] = faceNormal_[triFace[i]] + Cross(b - a, c - a);
   }
   for (auto& n : faceNormal_) {
     const double len = Length(n);
     if (len > 0) n = n / len;
   }
+  // Long triangles become several clipped references (a triangle may sit in more than one leaf).
+  const double diag = nt ? Length(all.hi - all.lo) : 0;
+  const std::vector<PrimRef> refs = SplitTriangles(corners, diag / kSplitFraction);
+  std::vector<Bounds3> boxes(refs.size());
+  for (size_t k = 0; k < refs.size(); ++k) boxes[k] = refs[k].box;
   bvh_ = BuildBvh(boxes);
-  tris_.resize(nt);
-  for (size_t k = 0; k < nt; ++k) {
-    const int32_t i = bvh_.order[k];
-    tris_[k] = TriangleRecord{V(triangles[3 * i]), V(triangles[3 * i + 1]), V(triangles[3 * i + 2]), triFace[i], i};
+  tris_.resize(refs.size());
+  for (size_t k = 0; k < refs.size(); ++k) {
+    const int32_t i = refs[bvh_.order[k]].prim;
+    tris_[k] = TriangleRecord{corners[3 * i], corners[3 * i + 1], corners[3 * i + 2], triFace[i], i};
   }
+  triangleCount_ = nt;
   return Status::Ok;
 }
 
@@ -274,13 +285,16 @@ bool RayScene::Occluded(const Point3& o, const Vector3& d, double tMax, int32_t 
 
 int32_t RayScene::CountHits(const Point3& o, const Vector3& d, double tMax) const {
   const ShearedRay ray(o, d);
-  int32_t count = 0;
+  // A split triangle sits in several leaves: count each triangle once.
+  std::vector<int32_t> seen;
   Traverse(ray, tMax, [&](const TriangleRecord& tri, double& tm) {
     RayHit h;
-    if (HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) ++count;
+    if (HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h) &&
+        std::find(seen.begin(), seen.end(), tri.tri) == seen.end())
+      seen.push_back(tri.tri);
     return false;
   });
-  return count;
+  return static_cast<int32_t>(seen.size());
 }
 
 void RayScene::IntersectBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,

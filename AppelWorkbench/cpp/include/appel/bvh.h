@@ -38,6 +38,18 @@ struct Bvh {
   int depth = 0;
 };
 
+/// A BVH reference: a (possibly clipped) box around one triangle.
+struct PrimRef {
+  Bounds3 box;
+  int32_t prim;
+};
+
+/// Early split clipping (Ernst & Greiner 2007): long triangles (CAD slivers across a whole face) are
+/// cut into references whose boxes are the bounds of the triangle clipped to halves of its box, until
+/// no box is longer than maxExtent (or maxDepth halvings). The boxes are grown by their rounding
+/// error, so together they always cover the triangle.
+std::vector<PrimRef> SplitTriangles(const std::vector<Point3>& corners, double maxExtent, int maxDepth = 6);
+
 /// Binned SAH build over triangle boxes (prim bounds and centroids given); leaves of at most maxLeaf.
 Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf = 4);
 

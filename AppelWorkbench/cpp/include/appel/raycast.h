@@ -77,7 +77,8 @@ class RayScene {
   void CountHitsBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
                       int32_t* out) const;
 
-  size_t TriangleCount() const { return tris_.size(); }
+  size_t TriangleCount() const { return triangleCount_; }
+  size_t ReferenceCount() const { return tris_.size(); }
   const Bvh& bvh() const { return bvh_; }
   const Vector3& FaceNormal(int32_t f) const { return faceNormal_[f]; }
   int32_t FaceCount() const { return static_cast<int32_t>(faceNormal_.size()); }
@@ -89,6 +90,7 @@ class RayScene {
   Bvh bvh_;
   std::vector<TriangleRecord> tris_;   // leaf order
   std::vector<Vector3> faceNormal_;
+  size_t triangleCount_ = 0;
 };
 
 }  // namespace appel

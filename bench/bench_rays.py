@@ -1,0 +1,163 @@
+"""Ray engine throughput: eye and shadow Mrays/s, 1 and 2 threads, against embreex on the same rays in the same run.
+
+Scenes: four UV spheres on a ground quad (15,874 triangles, the scene of the project's performance
+notes) and as1-oc-214.stp. Writes bench/results/rays.json. Run: make bench-rays (or
+/usr/bin/python3 bench/bench_rays.py [--size 1024] [--repeat 5]). Not a test: nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from AppelWorkbench.engine import primitives  # noqa: E402
+from AppelWorkbench.engine.raycast import RayScene  # noqa: E402
+from AppelWorkbench.engine.render import picture_range  # noqa: E402
+from AppelWorkbench.engine.scene import Camera  # noqa: E402
+from AppelWorkbench.output.atomic import atomic_write  # noqa: E402
+from bench.embree_oracle import embree_rays  # noqa: E402
+
+AS1 = "/work/shared/models/as1-oc-214.stp"
+LIGHT = np.array([0.35, -0.25, 0.9]) / np.linalg.norm([0.35, -0.25, 0.9])
+
+
+def spheres_scene():
+    """Four UV spheres (32 x 64) on a ground quad: 4 x 3968 + 2 = 15,874 triangles."""
+    from AppelWorkbench.engine.scene import Scene, SceneObject
+
+    parts = []
+    for c in ((-1.2, -1.2, 1.0), (1.2, -1.2, 1.0), (-1.2, 1.2, 1.0), (1.2, 1.2, 1.0)):
+        s = primitives.uv_sphere(center=c, radius=1.0, n_lat=32, n_lon=64)
+        parts.append(s)
+    verts, faces, fobj = [], [], []
+    base = 0
+    for k, s in enumerate(parts):
+        verts.append(s.vertices)
+        faces += [[list(base + t)] for t in s.triangles]
+        fobj += [k] * len(s.triangles)
+        base += len(s.vertices)
+    verts.append(np.array([[-4, -4, 0], [4, -4, 0], [4, 4, 0], [-4, 4, 0]], float))
+    faces.append([[base, base + 1, base + 2, base + 3]])
+    fobj.append(4)
+    objects = [SceneObject(f"Sphere{k}") for k in range(4)] + [SceneObject("Ground", "sheet")]
+    return Scene.from_polygons(np.concatenate(verts), faces, fobj, None, objects)
+
+
+def as1_scene():
+    from AppelWorkbench.app.inputs import load_input
+
+    return load_input(AS1).scene
+
+
+def eye_rays(scene, camera, size):
+    lo, hi = picture_range(scene, camera)
+    u = np.linspace(lo[0], hi[0], size)
+    v = np.linspace(lo[1], hi[1], size)
+    uv = np.stack(np.meshgrid(u, v), axis=-1).reshape(-1, 2)
+    return camera.eye_rays(uv, scene.radius())
+
+
+def best_of(fn, repeat):
+    """(best wall seconds, best CPU seconds of this process, result): on a shared machine the CPU time
+    is the per-core figure, the wall time shows what the load left us."""
+    best, best_cpu, out = np.inf, np.inf, None
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best, best_cpu, out
+
+
+def bench_scene(name, scene, size, repeat):
+    c = scene.center()
+    camera = Camera.perspective(c + 3.0 * scene.radius() * np.array([0.55, -0.65, 0.52]), c)
+    o, d = eye_rays(scene, camera, size)
+    t0 = time.perf_counter()
+    rays = RayScene(scene)
+    build = time.perf_counter() - t0
+    row = {"scene": name, "triangles": int(len(scene.triangles)), "eye_rays": int(len(o)),
+           "bvh_build_s": build, "bvh_depth": rays.bvh_depth}
+    for th in (1, 2):
+        t, cpu, hits = best_of(lambda: rays.first_hit(o, d, threads=th), repeat)
+        row[f"eye_mrays_s_{th}t"] = len(o) / t / 1e6
+        row[f"eye_mrays_per_cpu_s_{th}t"] = len(o) / cpu / 1e6
+    on = hits.hit
+    row["eye_hit_fraction"] = float(on.mean())
+    # Shadow rays from every hit toward a distant light; the same offset origins for both engines
+    # (1e-4 of the scene radius along the face normal, toward the light) so the batches are equal.
+    n = scene.face_normal[hits.face[on]]
+    n = n * np.sign(n @ LIGHT)[:, None]
+    so = hits.point[on] + 1e-4 * scene.radius() * n
+    sd = np.broadcast_to(LIGHT, so.shape).copy()
+    ex = hits.face[on]
+    for th in (1, 2):
+        t, cpu, occ = best_of(lambda: rays.occluded(so, directions=sd, exclude=ex, threads=th), repeat)
+        row[f"shadow_mrays_s_{th}t"] = len(so) / t / 1e6
+        row[f"shadow_mrays_per_cpu_s_{th}t"] = len(so) / cpu / 1e6
+    row["shadow_rays"] = int(len(so))
+    row["shadow_occluded_fraction"] = float(occ.mean())
+    row["eye_scaling_2t"] = row["eye_mrays_s_2t"] / row["eye_mrays_s_1t"]
+    row["shadow_scaling_2t"] = row["shadow_mrays_s_2t"] / row["shadow_mrays_s_1t"]
+    emb = embree_rays(scene, o, d, so, sd, repeat=repeat)
+    row["embreex_build_s"] = float(emb["build_s"])
+    row["embreex_eye_mrays_s"] = len(o) / float(emb["eye_s"]) / 1e6
+    row["embreex_shadow_mrays_s"] = len(so) / float(emb["shadow_s"]) / 1e6
+    row["embreex_eye_mrays_per_cpu_s"] = len(o) / float(emb["eye_cpu_s"]) / 1e6
+    row["embreex_shadow_mrays_per_cpu_s"] = len(so) / float(emb["shadow_cpu_s"]) / 1e6
+    row["ratio_eye_per_cpu_vs_embreex"] = row["eye_mrays_per_cpu_s_1t"] / row["embreex_eye_mrays_per_cpu_s"]
+    row["ratio_shadow_per_cpu_vs_embreex"] = row["shadow_mrays_per_cpu_s_1t"] / row["embreex_shadow_mrays_per_cpu_s"]
+    row["ratio_eye_1t_vs_embreex"] = row["eye_mrays_s_1t"] / row["embreex_eye_mrays_s"]
+    row["ratio_shadow_1t_vs_embreex"] = row["shadow_mrays_s_1t"] / row["embreex_shadow_mrays_s"]
+    row["ratio_eye_2t_vs_embreex"] = row["eye_mrays_s_2t"] / row["embreex_eye_mrays_s"]
+    row["ratio_shadow_2t_vs_embreex"] = row["shadow_mrays_s_2t"] / row["embreex_shadow_mrays_s"]
+    prim = emb["prim"]
+    ours = hits.face
+    theirs = np.where(prim >= 0, scene.tri_face[np.maximum(prim, 0)], -1)
+    row["face_agreement_all_spots"] = float((ours == theirs).mean())
+    row["shadow_agreement"] = float((occ == emb["occluded"]).mean())
+    return row
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=1024, help="eye rays per side (default 1024 x 1024)")
+    ap.add_argument("--repeat", type=int, default=5, help="best of this many runs (the machine is shared)")
+    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "rays.json"))
+    ap.add_argument("--skip-as1", action="store_true")
+    args = ap.parse_args(argv)
+    load_before = os.getloadavg()
+    rows = [bench_scene("spheres-16k", spheres_scene(), args.size, args.repeat)]
+    if not args.skip_as1 and os.path.exists(AS1):
+        rows.append(bench_scene("as1-oc-214", as1_scene(), args.size, args.repeat))
+    result = {
+        "what": "ray engine (double, watertight, SAH BVH2) vs embreex 4 (float, rtcIntersect1 from Python) on the "
+                "same rays, same run",
+        "when_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
+                    "loadavg_before": load_before, "loadavg_after": os.getloadavg()},
+        "size": args.size, "repeat": args.repeat, "rows": rows,
+    }
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    atomic_write(args.out, json.dumps(result, indent=2) + "\n")
+    for r in rows:
+        print(f"{r['scene']:>12} {r['triangles']:>6} tris | wall Mrays/s: eye {r['eye_mrays_s_1t']:.2f} 1t "
+              f"{r['eye_mrays_s_2t']:.2f} 2t, shadow {r['shadow_mrays_s_1t']:.2f} 1t {r['shadow_mrays_s_2t']:.2f} 2t; "
+              f"embreex eye {r['embreex_eye_mrays_s']:.2f} shadow {r['embreex_shadow_mrays_s']:.2f} | per CPU-s: "
+              f"eye {r['eye_mrays_per_cpu_s_1t']:.2f} shadow {r['shadow_mrays_per_cpu_s_1t']:.2f}, embreex eye "
+              f"{r['embreex_eye_mrays_per_cpu_s']:.2f} shadow {r['embreex_shadow_mrays_per_cpu_s']:.2f} | "
+              f"face agreement {r['face_agreement_all_spots']:.4f}")
+    print(f"load average before {load_before}, after {os.getloadavg()}; wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
