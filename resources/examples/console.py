@@ -11,9 +11,10 @@ import Part
 
 V = FreeCAD.Vector
 
-# A three-quarter view from the front left and above, as Fig. 1; light from the upper left front.
+# A three-quarter view from the front left and above, as Fig. 1; light from the upper left, so the
+# console casts its shadow on the plane to the right and behind.
 VIEWS = {"fig1": {"view_dir": (-1.0, -1.6, 1.1), "up": (0, 0, 1)}}
-LIGHTS = [{"direction": (-0.5, -0.8, 1.0), "intensity": 1.0}]
+LIGHTS = [{"direction": (-0.9, -0.35, 1.0), "intensity": 1.0}]
 
 
 def side_profile(depth, kick_height, desk_depth, desk_height, hutch_height):
@@ -90,7 +91,7 @@ def console_shape(width=1200.0, depth=800.0, kick_height=700.0, desk_depth=420.0
     return shell.removeSplitter()
 
 
-def floor_shape(width=1200.0, depth=800.0, margin=0.6, behind=1.4):
+def floor_shape(width=1200.0, depth=800.0, margin=0.6, behind=2.6):
     """The bounded plane: a rectangle under the console reaching well behind it."""
     x0, y0 = -margin * width, -margin * depth
     return Part.makePlane(width * (1 + 2 * margin), depth * (margin + 1 + behind), V(x0, y0, 0), V(0, 0, 1))
