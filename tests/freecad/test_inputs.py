@@ -24,6 +24,7 @@ def files(tmp_path_factory):
     shape = shape.removeSplitter()
     shape.exportStep(str(d / "part.step"))
     shape.exportIges(str(d / "part.igs"))
+    Part.makeBox(10, 20, 30).exportIges(str(d / "box.igs"))
     shape.exportBrep(str(d / "part.brep"))
     Mesh.Mesh(Part.makeBox(10, 20, 30).tessellate(0.1)).write(str(d / "box.stl"))
     Mesh.Mesh(Part.makePlane(10, 10).tessellate(0.1)).write(str(d / "plane.stl"))
@@ -61,6 +62,13 @@ def test_step_and_brep_give_a_solid_with_outward_normals(files):
         scene = load_input(d / name).scene
         assert [o.kind for o in scene.objects] == [KIND_SOLID]
         assert scene.signed_volume(0) == pytest.approx(shape.Volume, rel=5e-3)
+
+
+def test_iges_faces_that_close_are_sewn_into_a_solid(files):
+    d, _ = files
+    scene = load_input(d / "box.igs").scene
+    assert [o.kind for o in scene.objects] == [KIND_SOLID]
+    assert scene.signed_volume(0) == pytest.approx(6000.0, rel=1e-9)
 
 
 def test_stl_closed_is_a_solid_open_is_a_sheet(files):
