@@ -112,7 +112,8 @@ class ShadedView:
         for name in RESULT_PROPS:
             obj.setEditorMode(name, 1)
         obj.setEditorMode("SchemaVersion", 2)
-        obj.SchemaVersion = SCHEMA
+        if obj.SchemaVersion != SCHEMA:   # only a real migration touches the object
+            obj.SchemaVersion = SCHEMA
 
     def onDocumentRestored(self, obj):
         self.result = self.pending = None
