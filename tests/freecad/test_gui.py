@@ -25,6 +25,10 @@ def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artif
     assert res["shaded_views"] == 1 and res["status"] == "ok" and res["sources"] == ["Box", "Cyl"]
     assert np.allclose(res["view_dir"], np.ones(3) * [1, -1, 1] / np.sqrt(3), atol=1e-4)
     assert res["undo"][0] == "Shade selection" and res["after_undo"] == 0
+    assert res["contrast_h"] == 0.7                           # the preference page's default was used
+    assert {"prefSpacing", "prefDevice", "prefPort", "prefBaud"} <= set(res["pref_widgets"])
+    # One graphics item for the whole shaded drawing, not one per symbol (TechDraw slows per item).
+    assert res["symbol_sites"] > 300 and res["graphics_items"] < 100, (res["symbol_sites"], res["graphics_items"])
     # Set light from view (front view: toward the eye is -y), then the task panel's preview and OK.
     assert np.allclose(res["light_from_front"], [0, -1, 0], atol=1e-6) and res["light_svg_changed"]
     assert res["panel_open"] and res["preview"] and res["preview"][0] >= 200

@@ -16,6 +16,13 @@ try:
     out["active"] = FreeCADGui.activeWorkbench().name()
     out["commands"] = [c for c in FreeCADGui.listCommands() if c.startswith("Appel_")]
     out["export_hpgl"] = FreeCAD.getExportType().get("hpgl")
+    # The preference page's form loads with FreeCAD's Pref* widgets, and its values are the defaults.
+    from AppelWorkbench.gui import preferences as gui_prefs
+    from AppelWorkbench.app import preferences as app_prefs
+    form = FreeCADGui.PySideUic.loadUi(gui_prefs.UI)
+    out["pref_widgets"] = sorted(w.objectName() for w in form.findChildren(QtGui.QWidget)
+                                 if w.objectName().startswith("pref"))
+    app_prefs.params().SetFloat("ContrastH", 0.7)
     doc = FreeCAD.newDocument("GuiShade")
     FreeCADGui.updateGui()
     # A user mistake first: nothing selected -> a message box, no traceback, no new object.
@@ -43,6 +50,7 @@ try:
     out["shaded_views"] = len(svs)
     sv = svs[0]
     out["status"] = sv.Status
+    out["contrast_h"] = sv.ContrastH
     out["sources"] = [s.Name for s in sv.Sources]
     out["view_dir"] = [sv.ViewDirection.x, sv.ViewDirection.y, sv.ViewDirection.z]
     out["undo"] = list(doc.UndoNames)
@@ -63,6 +71,8 @@ try:
     FreeCADGui.updateGui()
     FreeCADGui.runCommand("TechDraw_ToggleFrame") if False else None
     gv = win.widget().findChild(QtGui.QGraphicsView)
+    out["graphics_items"] = len(gv.scene().items())
+    out["symbol_sites"] = sv.SymbolCount
     gv.fitInView(gv.scene().itemsBoundingRect(), QtCore.Qt.KeepAspectRatio)
     FreeCADGui.updateGui()
 
