@@ -82,17 +82,19 @@ def export(objects, filename):
             messages.user_error(str(e))
 
 
-def send_to_plotter(obj):
-    """Plot on the device and port of the preferences through output/plotter.py (when installed)."""
+def send_to_plotter(obj, port=None, progress=None):
+    """Plot on the device and port of the preferences through output/plotter.py (when installed).
+
+    Safe on a worker thread: reads only the view's last Drawing and the preferences.
+    """
     plotter = _module("plotter", "Sending to a plotter")
     from . import preferences
     d = preferences.defaults()
     res, dev = hpgl_text(obj, d["plotter_device"])
-    send = getattr(plotter, "send_hpgl", None) or getattr(plotter, "plot", None)
-    if send is None:
-        raise InputError("Sending to a plotter is not available yet (output/plotter.py has no send function)")
-    send(res.text, dev, d["plotter_port"])
-    return f"{obj.Label} sent to {dev.name} on {d['plotter_port']}"
+    port = port or d["plotter_port"]
+    settings = plotter.SendSettings(handshake=dev.handshake, baud=int(d["plotter_baud"] or dev.baud))
+    stats = plotter.send_hpgl(res.text, dev, port, settings, progress=progress, source_name=obj.Label)
+    return f"{obj.Label} plotted on {dev.name} at {port}" + (f" ({stats})" if stats else "")
 
 
 __all__ = ["export", "write_hpgl", "send_to_plotter", "check_available", "shaded_views_in"]

@@ -252,7 +252,10 @@ class SendToPlotter(_Command):
 
     def run(self, doc):
         from ..app import hpgl_export
+        hpgl_export.check_available()
+        hpgl_export._module("plotter", "Sending to a plotter")
         obj = selected_shaded_view()
+        hpgl_export.drawing_of(obj)   # render here (main thread) if this session has not yet
         info = run_with_progress("Appel", f"Plotting {obj.Label}", hpgl_export.send_to_plotter, obj)
         messages.info(info)
 
