@@ -308,6 +308,8 @@ def update_owned_views(obj, result):
         elif v.isDerivedFrom("TechDraw::DrawViewPart"):
             _update_part_view(v, obj, result)
     if page is not None:
+        if abs(page.Scale - result.transform.scale) > 1e-12:
+            page.Scale = float(result.transform.scale)   # views the user adds at "Page" scale match ours
         want = techdraw.scale_text(result.transform.scale)
         texts = page.Template.EditableTexts
         if texts.get("FC-SC") not in (None, want):

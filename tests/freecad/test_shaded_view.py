@@ -49,6 +49,7 @@ def test_make_shaded_view_puts_one_symbol_view_on_an_iso_page_at_a_standard_scal
     # Fit: a standard scale, and the drawing fits the free area above the title block.
     assert sv.RenderScale in (1.0, 0.5, 0.4, 0.2) and techdraw.drawing_fits(page, sv.Proxy.result.drawing)
     assert page.Template.EditableTexts["FC-SC"] == techdraw.scale_text(sv.RenderScale)
+    assert page.Scale == sv.RenderScale
     assert page.Template.EditableTexts["DRAWING_TITLE"] == "Box on plate"
     # Position, two ways: a model corner through Camera -> pageFromPicture -> symbol centre, and the
     # same corner found as a vertex of the outline polylines in the symbol's own SVG.
