@@ -212,3 +212,65 @@ def test_step_assembly_as1_gets_a_shaded_view(doc):
     assert sv.Status == "ok", sv.Status
     assert techdraw.drawing_fits(features.page_of(sv), sv.Proxy.result.drawing)
     assert len(sv.Proxy.result.drawing.layer("outline").polylines) > 50
+
+
+@pytest.mark.skipif(not SHADING, reason="no shading method in engine.render.METHODS yet (points / cutting-planes)")
+def test_acceptance_demo_console_view_light_save_reopen_export(doc, tmp_path):
+    """Issue 6 acceptance, on the demo scene (the paper's Fig. 1 console) from end to end."""
+    from AppelWorkbench.app.examples import load_example
+    console = load_example("console")
+    body, floor = console.build(doc)
+    fig1 = console.VIEWS["fig1"]
+    cam = Camera.orthographic(fig1["view_dir"], fig1["up"])
+    # Light 1 from the right: the console's left side (normal -x, seen by the eye) is in shadow.
+    sv = features.make_shaded_view([body, floor], camera=cam, lights=[Light(direction=(0.6, -0.8, 1.0))],
+                                   method=SHADING[0], title="Appel 1968, Fig. 1")
+    assert sv.Status == "ok", sv.Status
+    page = features.page_of(sv)
+    (sym,) = techdraw.symbol_views(page)
+    assert (sym.X.Value, sym.Y.Value) == techdraw.SHEETS["A4"].area_center and sym.Scale == 1.0
+    assert page.Scale == sv.RenderScale and page.Template.EditableTexts["FC-SC"] == techdraw.scale_text(sv.RenderScale)
+    assert techdraw.drawing_fits(page, sv.Proxy.result.drawing)
+    # Position: the console's vertex nearest the eye lands on an outline vertex of the symbol.
+    v = np.array([[p.X, p.Y, p.Z] for p in body.Shape.Vertexes])
+    near = v[np.argmax(v @ np.asarray(sv.Proxy.result.camera.view_dir))]
+    px, py = features.page_point(sv, sv.Proxy.result.camera.project(near[None])[0])
+    x0, y0, x1, y1 = techdraw.view_bounds(sym)
+    pts = _outline_points(sym.Symbol)
+    assert np.min(np.hypot(x0 + pts[:, 0] - px, y1 - pts[:, 1] - py)) < 1e-2
+    # Light 2 from the left: the side is newly lit, the SVG changes and its symbols shrink.
+    side_before, svg_before = _console_side_sizes(sv), sym.Symbol
+    sv.LightVectors = [V(-0.8, -0.4, 0.6)]
+    doc.recompute()
+    side_after = _console_side_sizes(sv)
+    assert sym.Symbol != svg_before and len(side_before) > 30
+    assert np.mean(side_after) < 0.7 * np.mean(side_before), (np.mean(side_before), np.mean(side_after))
+    # Save, reopen in a fresh freecadcmd, recompute there, export SVG and PDF, check both.
+    saved, again = str(tmp_path / "console.FCStd"), str(tmp_path / "console2.FCStd")
+    doc.saveAs(saved)
+    rc, out, res = run_job("reopen", tmp_path, {"fcstd": saved, "view": sv.Name, "out": again, "set": {}})
+    assert rc == 0 and res.get("ok"), out[-3000:] + res.get("error", "")
+    assert res["status"] == "ok" and res["svg_same"] and not res["invalid"]   # same settings, same drawing
+    svg, pdf = str(tmp_path / "c.svg"), str(tmp_path / "c.pdf")
+    page_export.export_fcstd(again, page.Name, svg, pdf)
+    text = open(svg).read()
+    assert "Appel 1968, Fig. 1" in text and "shaded per Appel 1968" in text and text.count(" L") > 500
+    img, ppm = pdf_grey(pdf)
+    x0, y0, x1, y1 = res["bounds"]
+    m = 3.0
+    bx = ink_bbox(region(img, ppm, x0 - m, y0 - m, x1 + m, y1 + m, 210.0), ppm, y1 - y0 + 2 * m)
+    got = (bx[0] + x0 - m, bx[1] + y0 - m, bx[2] + x0 - m, bx[3] + y0 - m)
+    assert np.allclose(got, (x0, y0, x1, y1), atol=2.5)        # ink where the view is, and only there
+    assert (region(img, ppm, x0, y0, x1, y1, 210.0) < 160).mean() > 0.02   # shaded, not just outlined
+    assert (region(img, ppm, 167, 35, 228, 42, 210.0) < 160).sum() > 20    # title field written
+
+
+def _console_side_sizes(sv):
+    """Symbol sizes on the console's largest face with normal -x (its left side)."""
+    r = sv.Proxy.result
+    sc, s = r.scene, r.sites
+    names = np.asarray([o.name for o in sc.objects])
+    cand = np.nonzero((names[sc.face_object] == "Console") & (sc.face_normal @ np.array([-1.0, 0, 0]) > 0.99))[0]
+    side = cand[np.argmax(sc.face_areas()[cand])]
+    f = np.asarray(s["face"])
+    return np.asarray(s["h"], float)[f == side]
