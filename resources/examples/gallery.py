@@ -21,8 +21,7 @@ sys.path.insert(0, HERE)
 
 # figure -> (model, view, lights, caption, the paper's 7094 time for the method it used)
 FIGURES = {
-    "fig02": ("console", {"view_dir": (1.0, -1.6, 0.9), "up": (0, 0, 1)}, [{"direction": (-0.4, -0.5, 0.8)}],
-              "The electrical console and an arbitrary plane in space (Figs. 1-2)", None),
+    "fig02": ("console", "fig1", None, "The electrical console and an arbitrary plane in space (Figs. 1-2)", None),
     "fig03": ("building", "fig3", None, "Cardboard model of a building (Fig. 3)", None),
     "fig04": ("building", "fig4", None, "Another view of the building (Fig. 4)", None),
     "fig05": ("building", "fig5", None, "A higher angle view of the building (Fig. 5)",
@@ -75,11 +74,15 @@ def _view_and_lights(fig):
     import building
     import machine_parts as mp
     model, view, lights, _, _ = FIGURES[fig]
-    mod = building if model == "building" else mp
+    if model == "console":
+        import console
+        mod = console
+    else:
+        mod = building if model == "building" else mp
     if isinstance(view, str):
         view = mod.VIEWS[view]
     if lights is None:
-        lights = building.LIGHTS
+        lights = mod.LIGHTS
     elif isinstance(lights, str):
         lights = mp.LIGHTS[lights]
     return view, lights
