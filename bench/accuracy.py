@@ -30,6 +30,12 @@ from AppelWorkbench.engine.scene import KIND_SHEET, Camera, Light, SceneObject  
 RESULTS = os.path.join(ROOT, "bench", "results")
 CSV_PATH = os.path.join(RESULTS, "accuracy.csv")
 COLUMNS = ["study", "scene", "method", "parameter", "value", "error", "error_unit", "time_s", "memory_mb", "note"]
+# The roster's lattice is anchored at the camera target: an irrational-looking offset keeps spots off
+# the scenes' edges, so the study measures convergence and not the tie rule at lattice-aligned edges.
+GENERIC_TARGET = (0.01234567, 0.03456789, 0.0)
+# Rows at 0.3 rad to the scenes' edges: axis-aligned rectangles whose sides are multiples of the spacing
+# would otherwise be counted exactly at every spacing and show no convergence at all.
+GENERIC_UP = (float(np.sin(0.3)), float(np.cos(0.3)), 0.0)
 SHADING = [m for m in ("points", "cutting-planes") if m in METHODS]
 
 
@@ -76,7 +82,7 @@ def box_on_plate_case():
     corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
     shadow = corners[:, :2] - l[None, :2] * (corners[:, 2:3] / l[2])
     exact = _hull_area(shadow) - 1.0          # the footprint under the box is hidden from the top
-    camera = Camera.orthographic((0, 0, 1), up=(0, 1, 0), target=(0, 0, 0))
+    camera = Camera.orthographic((0, 0, 1), up=GENERIC_UP, target=GENERIC_TARGET)
     plate_faces = np.nonzero(scene.face_object == 1)[0]
     return scene, camera, [light], plate_faces, exact
 
@@ -97,11 +103,17 @@ def opening_case():
     through_lit = max(0, 1 - abs(sx)) * max(0, 1 - abs(sy))
     outside = 16.0 - max(0, 4 - abs(sx)) * max(0, 4 - abs(sy))
     exact = outside + (1.0 - through_lit)
-    camera = Camera.orthographic((0, 0, 1), up=(0, 1, 0), target=(0, 0, 0))
+    camera = Camera.orthographic((0, 0, 1), up=GENERIC_UP, target=GENERIC_TARGET)
     return scene, camera, [light], np.array([1]), exact
 
 
 def shadow_area_estimate(result, faces):
+    """Shadowed area on the given faces: exact row intervals x row pitch (cutting planes), else
+    shadowed spots x spot area (one spot per spacing^2 in the staggered roster)."""
+    ivs = getattr(result, "intervals", None)
+    if ivs is not None and len(ivs.face):
+        sel = np.isin(ivs.face, faces) & ~np.asarray(ivs.lit, bool).reshape(len(ivs.face), -1)[:, 0]
+        return float((ivs.u[sel, 1] - ivs.u[sel, 0]).sum()) * ivs.spacing
     s = result.sites
     if s is None or len(s["h"]) == 0:
         return 0.0
@@ -192,34 +204,34 @@ def _hausdorff(a, b, step=0.002):
 
 
 def study_tone(rows, quick):
-    """Ink coverage of the rasterized halftone on a lit face against its target darkness H."""
+    """Ink coverage of the rasterized halftone on a lit face against its target darkness H = h (1 - cos L)."""
     from AppelWorkbench.output.raster import rasterize
     scene = primitives.box(lo=(0, 0, 0), hi=(10, 10, 1))
     camera = Camera.orthographic((0, 0, 1), up=(0, 1, 0), target=(5, 5, 0))
+    dpi = 400 if quick else 600
     for method in SHADING:
         for symbol in ("plus", "square"):
-            for sp in ([2.0, 1.0] if quick else [2.0, 1.0, 0.5]):
+            for sp in ([2.0, 1.0] if quick else [3.0, 2.0, 1.0, 0.5]):
+                st = RenderSettings(method=method, spacing_mm=sp, scale=6.0, symbol=symbol, shadow_outlines=None)
+                # The top face turned from the light carries the largest symbol Hs everywhere: coverage at H = 1.
+                ref = render(scene, camera, [Light(direction=(1, 0, -0.2))], st)
+                img1 = rasterize(ref.drawing, dpi=dpi, layers={"tone"})
+                h, w = img1.shape
+                win = (slice(h // 4, 3 * h // 4), slice(w // 4, 3 * w // 4))
+                cov1 = float((img1[win] < 128).mean())
                 errs, t = [], 0.0
                 for cosl in (0.2, 0.5, 0.8):
                     light = Light(direction=(np.sqrt(1 - cosl ** 2), 0, cosl))
-                    st = RenderSettings(method=method, spacing_mm=sp, scale=10.0, symbol=symbol,
-                                        shadow_outlines=None)
                     res, dt, _ = _measure(lambda: render(scene, camera, [light], st))
                     t += dt
-                    dark = RenderSettings(method=method, spacing_mm=sp, scale=10.0, symbol=symbol,
-                                          shadow_outlines=None)
-                    ref = render(scene, camera, [Light(direction=(1, 0, -0.2))], dark)  # top face unlit: H = 1
-                    img = rasterize(res.drawing, dpi=600, layers={"tone"})
-                    img1 = rasterize(ref.drawing, dpi=600, layers={"tone"})
-                    h, w = img.shape
-                    win = (slice(h // 4, 3 * h // 4), slice(w // 4, 3 * w // 4))
+                    img = rasterize(res.drawing, dpi=dpi, layers={"tone"})
                     cov = float((img[win] < 128).mean())
-                    cov1 = float((img1[win] < 128).mean())
                     target = 0.8 * (1 - cosl)
                     errs.append(abs(cov / cov1 - target) if cov1 > 0 else 1.0)
                 rows.append(dict(study="tone", scene="slab_top", method=method, parameter=f"spacing_mm ({symbol})",
                                  value=sp, error=float(np.mean(errs)), error_unit="coverage ratio vs H",
-                                 time_s=t / 3, memory_mb=0.0, note=f"symbol {symbol}, 600 dpi, pen 0.18 mm"))
+                                 time_s=t / 3, memory_mb=0.0,
+                                 note=f"symbol {symbol}; {dpi} dpi; pen 0.18 mm; spacing/pen {sp / 0.18:.1f}"))
 
 
 def study_tessellation(rows, quick):

@@ -117,6 +117,7 @@ class RenderResult:
     timings: dict
     notes: list
     plan: object = None
+    intervals: object = None   # exact row intervals of the cutting-plane method (engine/sections.RowIntervals)
 
     def lines_json(self):
         hidden = [self.lines[k] for k in self.lines if k.startswith("hidden")]
@@ -183,7 +184,7 @@ def render(scene: Scene, camera: Camera, lights=(), settings: RenderSettings = R
         drawing = build_drawing(ctx, w, h)
     ctx.timings["total"] = time.perf_counter() - t0
     return RenderResult(scene, camera, lights, settings, ctx.lines, ctx.line_attrs, ctx.sites, ctx.spacing_model,
-                        transform, drawing, ctx.timings, ctx.notes, ctx.plan)
+                        transform, drawing, ctx.timings, ctx.notes, ctx.plan, getattr(ctx, "intervals", None))
 
 
 def build_drawing(ctx: RenderContext, width_mm, height_mm):

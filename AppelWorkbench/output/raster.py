@@ -28,6 +28,14 @@ def rasterize(drawing, dpi=100.0, layers=None, pen_scale=1.0):
 
 def _stroke(ink, a, b, r):
     H, W = ink.shape
+    if a[0] == b[0] or a[1] == b[1]:
+        # Axis-aligned (every plus-sign arm and square side): a rectangle of pixel centres, fast path.
+        x0 = int(np.ceil(min(a[0], b[0]) - r - 0.5))
+        x1 = int(np.floor(max(a[0], b[0]) + r - 0.5))
+        y0 = int(np.ceil(min(a[1], b[1]) - r - 0.5))
+        y1 = int(np.floor(max(a[1], b[1]) + r - 0.5))
+        ink[max(0, y0):max(0, min(H - 1, y1) + 1), max(0, x0):max(0, min(W - 1, x1) + 1)] = True
+        return
     x0 = int(max(0, np.floor(min(a[0], b[0]) - r)))
     x1 = int(min(W - 1, np.ceil(max(a[0], b[0]) + r)))
     y0 = int(max(0, np.floor(min(a[1], b[1]) - r)))
