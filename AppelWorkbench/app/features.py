@@ -428,6 +428,22 @@ def make_shaded_view(sources, page=None, camera=None, lights=None, method=None, 
     return obj
 
 
+def remove_shaded_view(obj, keep_page=False):
+    """Delete a ShadedView with the page views it owns (and its page when nothing else is on it)."""
+    doc = obj.Document
+    page = page_of(obj)
+    for v in owned_views(obj):
+        if page is not None:
+            page.removeView(v)
+        doc.removeObject(v.Name)
+    if page is not None and not keep_page and not page.Views:
+        tpl_name = page.Template.Name if page.Template is not None else None
+        doc.removeObject(page.Name)
+        if tpl_name and doc.getObject(tpl_name) is not None:   # TechDraw may take its template along
+            doc.removeObject(tpl_name)
+    doc.removeObject(obj.Name)
+
+
 def set_lights(obj, lights):
     obj.LightKinds = ["point" if L.is_point else "distant" for L in lights]
     obj.LightVectors = [FreeCAD.Vector(*(L.position if L.is_point else L.direction)) for L in lights]

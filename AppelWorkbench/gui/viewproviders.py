@@ -30,6 +30,12 @@ class ViewProviderShadedView:
     def claimChildren(self):
         return []
 
+    def onDelete(self, vobj, subelements):
+        """Deleting the view in the tree also removes its page views (and the page if left empty)."""
+        from ..app import features
+        features.remove_shaded_view(vobj.Object)
+        return False   # already removed
+
     def doubleClicked(self, vobj):
         from . import task_panel
         task_panel.open_panel(vobj.Object)

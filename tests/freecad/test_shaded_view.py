@@ -83,6 +83,15 @@ def test_source_and_property_changes_recompute_the_view(doc):
     assert not [o.Name for o in doc.Objects if "Touched" in o.State or "Invalid" in o.State]
 
 
+def test_removing_a_view_removes_its_page_views_and_empty_page(doc):
+    box, _ = box_on_plate(doc)
+    sv = features.make_shaded_view([box], part_view="under")
+    names = {o.Name for o in features.owned_views(sv)} | {features.page_of(sv).Name, sv.Name}
+    features.remove_shaded_view(sv)
+    assert not names & {o.Name for o in doc.Objects}
+    assert {o.TypeId for o in doc.Objects} == {"Part::Box", "Part::Feature"}
+
+
 def test_user_mistakes_answer_in_one_line_not_a_traceback(doc):
     with pytest.raises(InputError, match="select one or more solids"):
         features.make_shaded_view([])
@@ -114,10 +123,11 @@ def test_part_view_under_the_shaded_view_has_the_same_projection(doc):
 
 
 @pytest.mark.skipif(not SHADING, reason="no shading method in engine.render.METHODS yet (points / cutting-planes)")
-def test_turning_the_light_onto_a_face_changes_the_svg_and_shrinks_its_symbols(doc):
+@pytest.mark.parametrize("method", SHADING)
+def test_turning_the_light_onto_a_face_changes_the_svg_and_shrinks_its_symbols(doc, method):
     box, plate = box_on_plate(doc)
     # Eye at (1,-1,1): faces +x, -y, +z seen. Light 1 on +x (the -y face dark), light 2 on -y.
-    sv = features.make_shaded_view([box, plate], method=SHADING[0], scale=1.0,
+    sv = features.make_shaded_view([box, plate], method=method, scale=1.0,
                                    camera=Camera.orthographic((1, -1, 1)),
                                    lights=[Light(direction=(1.0, 0.3, 0.8))], Spacing=2.0)
     assert sv.Status == "ok", sv.Status
