@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <date>2026-12-12</date>
   <maintainer email="appel-workbench@example.org">Appel workbench developers</maintainer>
-  <license file="LICENSE">LGPL-2.1-or-later</license>
+  <license>LGPL-2.1-or-later</license>
   <url type="repository" branch="main">https://example.org/appel-workbench</url>
   <icon>resources/icons/AppelWorkbench.svg</icon>
   <content>

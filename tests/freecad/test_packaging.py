@@ -44,3 +44,14 @@ def _msg(clone):
                         "import sys; sys.path.insert(0, sys.argv[1]); from AppelWorkbench.app import core_setup;"
                         "print(core_setup.missing_message())", str(clone)], capture_output=True, text=True)
     return r.stdout
+
+
+def test_found_through_freecad_user_data_as_the_readme_says(tmp_path):
+    data = tmp_path / "fcdata"
+    (data / "Mod").mkdir(parents=True)
+    os.symlink(ROOT, data / "Mod" / "AppelWorkbench")
+    env = dict(os.environ, FREECAD_USER_DATA=str(data))
+    code = ("import FreeCAD, sys; ok = 'TestAppelWorkbench' in FreeCAD.__unit_test__ and "
+            "FreeCAD.getExportType().get('hpgl') == 'AppelWorkbench.app.hpgl_export'; sys.exit(0 if ok else 3)")
+    r = subprocess.run(["freecadcmd", "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]

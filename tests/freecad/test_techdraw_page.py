@@ -107,3 +107,14 @@ def test_sheet_area_is_the_free_space_inside_the_frame_above_the_title_block(doc
     for r in ((x0 - 3, y0, x0, y1), (x1, y0, x1 + 3, y1), (x0, y1, x1, y1 + 3), (x0, y0 - 3, x1, y0)):
         band = region(img, ppm, *r, sheet.height) < 128
         assert band.mean(axis=0).max() > 0.4 or band.mean(axis=1).max() > 0.4, r   # A3: block is 45 % wide
+
+
+def test_composed_page_svg_without_gui_places_the_symbol_where_techdraw_does(doc, tmp_path):
+    d = _box_drawing(scale=1.0)
+    page = techdraw.build_page(doc, d, title="Composed", center=(120.0, 110.0))
+    doc.recompute()
+    svg = page_export.compose_page_svg(page)
+    assert "Composed" in svg and "<svg" in svg[:2000] and svg.count("<svg") == 1   # no nested <svg>
+    x0, y0, x1, y1 = techdraw.view_bounds(techdraw.symbol_views(page)[0])
+    tx, ty = (float(t) for t in re.search(r'<g transform="translate\(([-0-9.]+),([-0-9.]+)\) scale\(1', svg).groups())
+    assert (tx, ty) == (pytest.approx(x0, abs=1e-3), pytest.approx(210.0 - y1, abs=1e-3))
