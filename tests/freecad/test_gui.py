@@ -11,8 +11,17 @@ from pdf_raster import read_pgm
 
 def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artifacts):
     shot, pgm, hpgl = str(tmp_path / "page.png"), str(tmp_path / "page.pgm"), str(tmp_path / "v.hpgl")
+    import FreeCAD
+    from AppelWorkbench.app import features
+    hdoc = FreeCAD.newDocument("Headless")
+    box = hdoc.addObject("Part::Box", "Box")
+    hdoc.recompute()
+    features.make_shaded_view([box])
+    hdoc.saveAs(str(tmp_path / "headless.FCStd"))
+    FreeCAD.closeDocument(hdoc.Name)
     rc, out, res = run_job("gui_shade", tmp_path, {"screenshot": shot, "screenshot_pgm": pgm, "hpgl": hpgl,
-                                                         "pdf": str(tmp_path / "page.pdf")}, gui=True)
+                                                         "pdf": str(tmp_path / "page.pdf"),
+                                                         "headless_fcstd": str(tmp_path / "headless.FCStd")}, gui=True)
     assert rc == 0 and res.get("ok"), out[-3000:] + res.get("error", "")
     shutil.copy(shot, os.path.join(artifacts, "gui_shade_selection_page.png"))
     assert "AppelWorkbench" in res["workbenches"] and res["active"] == "AppelWorkbench"
@@ -40,6 +49,7 @@ def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artif
     msgs = res["messages_all"]
     assert any("Wire is not a solid" in m for m in msgs) and any("camera is inside Box" in m for m in msgs), msgs
     assert res["views_after_mistakes"] == 1
+    assert res["headless_vp"] == "ViewProviderShadedView" and os.path.isfile(res["headless_icon"])
     # The screenshot: not blank, the paper where the page is, ink where the view is.
     img = read_pgm(open(pgm, "rb").read())
     assert img.std() > 10

@@ -159,6 +159,11 @@ try:
     for _ in range(len(doc.UndoNames)):
         doc.undo()
     out["after_undo"] = len([o for o in doc.Objects if type(getattr(o, "Proxy", None)).__name__ == "ShadedView"])
+    # A document saved by freecadcmd (no view provider) opens with our view provider attached.
+    hd = FreeCAD.openDocument(P["headless_fcstd"])
+    hsv = [o for o in hd.Objects if type(getattr(o, "Proxy", None)).__name__ == "ShadedView"][0]
+    out["headless_vp"] = type(hsv.ViewObject.Proxy).__name__
+    out["headless_icon"] = hsv.ViewObject.Proxy.getIcon()
     out["ok"] = True
 except Exception:
     out["error"] = traceback.format_exc()
