@@ -157,6 +157,9 @@ class ShadedView:
             obj.Status = str(e)
             FreeCAD.Console.PrintError(f"{obj.Label}: {e}\n")
             return
+        # Keep the drawing and sites, not the ray engine cached on the scene (its BVH can be large,
+        # and a core object alive at exit makes nanobind report leaks).
+        result.scene.__dict__.pop("_ray_scene", None)
         self.result = result
         tr = result.transform
         obj.RenderScale = float(tr.scale)
