@@ -17,8 +17,6 @@ class AppelWorkbench(FreeCADGui.Workbench):
         commands.register()
         self.appendToolbar("Appel", commands.TOOLBAR)
         self.appendMenu("&Appel", commands.MENU)
-        from AppelWorkbench.gui import preferences
-        preferences.register()
 
     def Activated(self):
         from AppelWorkbench.gui import commands
@@ -29,3 +27,12 @@ class AppelWorkbench(FreeCADGui.Workbench):
 
 
 FreeCADGui.addWorkbench(AppelWorkbench())
+
+
+def _register_preferences():
+    # Tools > Preferences > Appel is there from the start, before the workbench is first activated.
+    from AppelWorkbench.gui import preferences
+    preferences.register()
+
+
+_register_preferences()

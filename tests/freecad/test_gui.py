@@ -25,6 +25,7 @@ def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artif
     assert rc == 0 and res.get("ok"), out[-3000:] + res.get("error", "")
     shutil.copy(shot, os.path.join(artifacts, "gui_shade_selection_page.png"))
     assert "AppelWorkbench" in res["workbenches"] and res["active"] == "AppelWorkbench"
+    assert "During initialization the error" not in out and "Traceback" not in out, out[-3000:]
     assert set(res["commands"]) == {"Appel_ShadeSelection", "Appel_SetLightFromView", "Appel_EditLights",
                                     "Appel_ExportPage", "Appel_ExportHPGL", "Appel_SendToPlotter"}
     assert res["export_hpgl"] == "AppelWorkbench.app.hpgl_export"
