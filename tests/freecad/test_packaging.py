@@ -55,3 +55,21 @@ def test_found_through_freecad_user_data_as_the_readme_says(tmp_path):
             "FreeCAD.getExportType().get('hpgl') == 'AppelWorkbench.app.hpgl_export'; sys.exit(0 if ok else 3)")
     r = subprocess.run(["freecadcmd", "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+
+
+def test_first_use_build_streams_progress_and_a_failed_build_says_the_command(tmp_path):
+    """build_core runs the clone's real `make build`; this clone lacks the C++ sources, so it fails fast."""
+    clone = tmp_path / "clone"
+    shutil.copytree(os.path.join(ROOT, "AppelWorkbench"), clone / "AppelWorkbench",
+                    ignore=shutil.ignore_patterns("_appel*.so", "__pycache__", "cpp"))
+    shutil.copy(os.path.join(ROOT, "Makefile"), clone / "Makefile")
+    code = ("import sys; sys.path.insert(0, sys.argv[1])\n"
+            "from AppelWorkbench.app import core_setup\n"
+            "lines = []\n"
+            "ok, msg = core_setup.build_core(progress=lines.append)\n"
+            "print('OK', ok); print('LINES', len(lines)); print('MSG', msg)\n")
+    r = subprocess.run(["/usr/bin/python3", "-c", code, str(clone)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    got = {l.split(" ", 1)[0]: l.split(" ", 1)[1] for l in r.stdout.splitlines() if " " in l}
+    assert got["OK"] == "False" and int(got["LINES"]) >= 1
+    assert f"cd {clone} && make build" in got["MSG"]

@@ -120,6 +120,9 @@ def test_part_view_under_the_shaded_view_has_the_same_projection(doc):
     td = np.stack([pv.X.Value + ends[:, 0], pv.Y.Value - ends[:, 1]], axis=1)   # TechDraw 2D is y down
     d = np.min(np.hypot(td[:, None, 0] - ours[None, :, 0], td[:, None, 1] - ours[None, :, 1]), axis=1)
     assert len(td) >= 6 and d.max() < 0.05, d.max()
+    sv.PartView = "none"                               # off again: the part view goes
+    doc.recompute()
+    assert [v.Name for v in features.owned_views(sv)] == [sym.Name] and len(features.page_of(sv).Views) == 1
 
 
 @pytest.mark.skipif(not SHADING, reason="no shading method in engine.render.METHODS yet (points / cutting-planes)")
