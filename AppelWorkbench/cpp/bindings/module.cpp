@@ -215,6 +215,8 @@ nb::tuple CutSectionsPy(InArray<double> vertices, InArray<int32_t> loopVerts, In
   s["visible_pieces"] = stats.visiblePieces;
   s["shadow_queries"] = stats.shadowQueries;
   s["shadow_candidates"] = stats.shadowCandidates;
+  s["grid_faces"] = stats.gridFaces;
+  s["grid_cells"] = stats.gridCells;
   return nb::make_tuple(ToNumpy(std::move(row), {n}), ToNumpy(std::move(u), {n, 2}), ToNumpy(std::move(face), {n}),
                         ToNumpy(std::move(lit), {n}), s);
 }

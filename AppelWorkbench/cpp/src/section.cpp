@@ -331,6 +331,7 @@ void GridCandidates(const LightGrid& g, double ax, double ay, double bx, double 
       yr = std::max(y1, y2);
     }
     int j0 = g.CellY(yl - pad), j1 = g.CellY(yr + pad);
+    sc.stats.gridCells += static_cast<uint64_t>(j1 - j0 + 1);
     for (int j = j0; j <= j1; ++j) {
       size_t cidx = static_cast<size_t>(j) * g.nx + i;
       for (int64_t k = g.cellStart[cidx]; k < g.cellStart[cidx + 1]; ++k) {
@@ -747,6 +748,8 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
       total.visiblePieces += sc.stats.visiblePieces;
       total.shadowQueries += sc.stats.shadowQueries;
       total.shadowCandidates += sc.stats.shadowCandidates;
+      total.gridFaces += sc.stats.gridFaces;
+      total.gridCells += sc.stats.gridCells;
     }
   }
   size_t n = 0;

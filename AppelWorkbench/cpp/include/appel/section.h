@@ -66,7 +66,9 @@ struct SectionStats {
   uint64_t icj = 0;             // material-line segments ICJ cut from faces
   uint64_t visiblePieces = 0;   // visible parts of ICJ after the sweep
   uint64_t shadowQueries = 0;   // light planes cut through the scene
-  uint64_t shadowCandidates = 0;// faces cut by those planes (after the light-space grid)
+  uint64_t shadowCandidates = 0;// faces cut by those planes (after the light-space grid and box tests)
+  uint64_t gridFaces = 0;       // faces the light-space grid offered (before the box tests)
+  uint64_t gridCells = 0;       // grid cells visited
 };
 
 /// facing: (nFaces * nLights) bytes, 1 where the side of face f the eye sees is turned toward light i
