@@ -74,15 +74,16 @@ def time_points(scene, camera, lights, spi, threads):
     ctx = context(scene, camera, lights, spi, threads)
     t0 = time.perf_counter()
     rays = RayScene(scene, threads)
+    ctx.timings["points_bvh"] = time.perf_counter() - t0
     sites = points.shade_roster(ctx, rays)
-    return time.perf_counter() - t0, sites
+    return time.perf_counter() - t0, sites, ctx.timings
 
 
 def time_sections(scene, camera, lights, spi, threads):
     ctx = context(scene, camera, lights, spi, threads)
     t0 = time.perf_counter()
     sections.shade_rows(ctx)
-    return time.perf_counter() - t0, ctx.sites, ctx.intervals
+    return time.perf_counter() - t0, ctx.sites, ctx.intervals, ctx.timings
 
 
 def slope(x, y):
@@ -94,18 +95,25 @@ def run_case(name, scene, camera, lights, resolutions, threads, repeat):
     rows = []
     for spi in resolutions:
         reps = repeat if spi <= 100 else 1
-        tp = min(time_points(scene, camera, lights, spi, threads)[0] for _ in range(reps - 1)) if reps > 1 else None
-        t_p, sp = time_points(scene, camera, lights, spi, threads)
-        tp = t_p if tp is None else min(tp, t_p)
-        ts, ss, ivs = None, None, None
+        tp, sp, tim_p = None, None, None
         for _ in range(reps):
-            t_s, ss, ivs = time_sections(scene, camera, lights, spi, threads)
-            ts = t_s if ts is None else min(ts, t_s)
+            sp = None
+            t_p, sp, tim = time_points(scene, camera, lights, spi, threads)
+            if tp is None or t_p < tp:
+                tp, tim_p = t_p, tim
+        ts, ss, ivs, tim_s = None, None, None, None
+        for _ in range(reps):
+            ss = ivs = None
+            t_s, ss, ivs, tim = time_sections(scene, camera, lights, spi, threads)
+            if ts is None or t_s < ts:
+                ts, tim_s = t_s, tim
         assert np.array_equal(sp["xy"], ss["xy"]), "the two methods must use the same spots"
         same = (np.asarray(sp["face"]) == ss["face"]) & np.all(sp["lit"] == ss["lit"], axis=1)
         row = {"spi": spi, "spots": int(len(ss["h"])), "rows": int(len(np.unique(ss["xy"][:, 1]))),
                "intervals": int(len(ivs.face)), "points_s": tp, "sections_s": ts, "ratio": tp / ts,
-               "agreement": float(same.mean()), "stats": ivs.stats}
+               "agreement": float(same.mean()), "stats": ivs.stats,
+               "points_parts_s": {k: round(v, 4) for k, v in tim_p.items()},
+               "sections_parts_s": {k: round(v, 4) for k, v in tim_s.items()}}
         print(f"  {name:8s} {spi:4d} spi  {row['spots']:9d} spots  points {tp:8.3f} s  cutting planes {ts:8.3f} s"
               f"  ratio {tp / ts:6.2f}  agree {row['agreement']:.4%}", flush=True)
         rows.append(row)
@@ -125,12 +133,12 @@ def plot(result, path):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
-    for case, mark in zip(result["cases"], "os^"):
+    for case, mark, colour in zip(result["cases"], "os^", ("C0", "C3", "C2")):
         spi = [r["spi"] for r in case["runs"]]
-        ax.loglog(spi, [r["points_s"] for r in case["runs"]], "-" + mark, label=f"{case['scene']}: points "
-                  f"(slope {case['slope_points']:.2f})")
-        ax.loglog(spi, [r["sections_s"] for r in case["runs"]], "--" + mark, label=f"{case['scene']}: cutting planes "
-                  f"(slope {case['slope_sections']:.2f})")
+        ax.loglog(spi, [r["points_s"] for r in case["runs"]], "-" + mark, color=colour,
+                  label=f"{case['scene']}: points (slope {case['slope_points']:.2f})")
+        ax.loglog(spi, [r["sections_s"] for r in case["runs"]], "--" + mark, color=colour, mfc="white",
+                  label=f"{case['scene']}: cutting planes (slope {case['slope_sections']:.2f})")
     ax.set_xlabel("symbols per inch on an A3 sheet")
     ax.set_ylabel("time, one thread (s)")
     ax.set_title("Point-by-point vs cutting planes (Appel 1968, Fig. 6 vs Fig. 9)")
