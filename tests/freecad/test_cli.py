@@ -53,16 +53,24 @@ def _sample(polylines, step):
     return np.concatenate(pts)
 
 
-def _max_distance(src, dst_segments):
-    """Largest distance from points src (N,2) to the nearest of the segments (M,4)."""
-    a, b = dst_segments[:, :2], dst_segments[:, 2:]
-    d = b - a
-    L2 = np.maximum((d * d).sum(axis=1), 1e-300)
+def _max_gap(src, dst, cell):
+    """Largest distance from a point of src (N,2) to its nearest point of dst (M,2), exact where it is
+    below cell (a grid of that cell size, 3x3 neighbourhoods); inf where no dst point is that close."""
+    from collections import defaultdict
+
+    buckets = defaultdict(list)
+    for k, key in enumerate(map(tuple, np.floor(dst / cell).astype(np.int64))):
+        buckets[key].append(k)
+    groups = defaultdict(list)
+    for k, key in enumerate(map(tuple, np.floor(src / cell).astype(np.int64))):
+        groups[key].append(k)
     worst = 0.0
-    for chunk in np.array_split(src, max(1, len(src) // 200)):
-        t = np.clip(((chunk[:, None, :] - a[None]) * d[None]).sum(-1) / L2[None], 0, 1)
-        q = a[None] + t[..., None] * d[None]
-        worst = max(worst, float(np.sqrt(((chunk[:, None, :] - q) ** 2).sum(-1).min(axis=1)).max()))
+    for (i, j), ks in groups.items():
+        near = [m for di in (-1, 0, 1) for dj in (-1, 0, 1) for m in buckets.get((i + di, j + dj), ())]
+        if not near:
+            return np.inf
+        d = np.sqrt(((src[ks][:, None, :] - dst[near][None]) ** 2).sum(-1)).min(axis=1)
+        worst = max(worst, float(d.max()))
     return worst
 
 
@@ -81,14 +89,14 @@ def test_wireframe_lines_are_opencascades_sharp_edges(as1_render):
         comp = shape.reflectLines(ViewDir=V(1, 1, 1), ViewPos=V(0, 0, 0), UpDir=V(0, 0, 1), EdgeType="Sharp",
                                   Visible=vis)
         for e in comp.Edges:
-            pts = e.discretize(Deflection=0.01)
+            pts = e.discretize(Deflection=0.02)
             polys.append([(p.x, p.y) for p in pts])
-    occ = _sample(polys, 0.5)
-    ours = np.asarray(data["visible"], float)
-    occ_seg = np.concatenate([np.concatenate([np.asarray(p)[:-1], np.asarray(p)[1:]], axis=1) for p in polys])
-    tol = 2e-3 * shape.BoundBox.DiagonalLength     # twice the default chord tolerance (0.1 % of the diagonal)
-    assert _max_distance(_sample([s.reshape(2, 2) for s in ours], 0.5), occ_seg) < tol
-    assert _max_distance(occ, ours) < tol
+    ours = [s.reshape(2, 2) for s in np.asarray(data["visible"], float)]
+    tol = 1e-3 * shape.BoundBox.DiagonalLength     # the default chord tolerance (0.1 % of the diagonal)
+    step = tol / 8                                 # samples this dense stand for the curves within tol/16
+    occ_pts, our_pts = _sample(polys, step), _sample(ours, step)
+    assert _max_gap(our_pts, occ_pts, tol) < tol
+    assert _max_gap(occ_pts, our_pts, tol) < tol
 
 
 def test_same_job_through_freecadcmd_gives_the_same_lines(as1_render, tmp_path):
