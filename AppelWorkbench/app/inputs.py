@@ -237,6 +237,8 @@ def select_objects(doc, names=(), roots_only=False):
             continue
         if roots_only and any(p.isDerivedFrom("Part::Feature") for p in o.InList):
             continue
+        if _consumed(o):
+            continue
         parent = o.getParentGeoFeatureGroup() if hasattr(o, "getParentGeoFeatureGroup") else None
         if parent is not None and parent.isDerivedFrom("PartDesign::Body"):
             continue
@@ -245,3 +247,18 @@ def select_objects(doc, names=(), roots_only=False):
         raise InputError(f"{doc.FileName or doc.Name} has no visible solids or surfaces; "
                          "show some objects or name them with --object")
     return chosen
+
+
+def _consumed(obj):
+    """True if a visible feature with faces is built from obj (a Cut's base and tool): documents
+    made by scripts leave such inputs visible, which the GUI would have hidden. Attachment to a
+    support is not consumption."""
+    for user in obj.InList:
+        if not (user.isDerivedFrom("Part::Feature") and getattr(user, "Visibility", True)
+                and not user.Shape.isNull() and user.Shape.Faces):
+            continue
+        support = getattr(user, "AttachmentSupport", None) or getattr(user, "Support", None) or []
+        if any(link[0] is obj for link in support if isinstance(link, tuple)):
+            continue
+        return True
+    return False

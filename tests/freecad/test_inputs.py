@@ -39,6 +39,13 @@ def files(tmp_path_factory):
     c.Visibility = False
     doc.recompute()
     doc.saveAs(str(d / "doc.FCStd"))
+    # A boolean made by a script: its inputs stay visible (no GUI hid them).
+    box = doc.addObject("Part::Box", "CutBase")
+    cyl = doc.addObject("Part::Cylinder", "CutTool")
+    cut = doc.addObject("Part::Cut", "Cut")
+    cut.Base, cut.Tool = box, cyl
+    doc.recompute()
+    doc.saveAs(str(d / "cut.FCStd"))
     FreeCAD.closeDocument(doc.Name)
     (d / "empty.step").write_text("")
     (d / "nan.stp").write_text("NaN NaN NaN\n" * 50)
@@ -102,6 +109,12 @@ def test_fcstd_takes_visible_objects_or_the_named_ones(files):
     assert [o.name for o in only.objects] == ["HiddenThing"]
     with pytest.raises(InputError, match="no object named 'Nope'"):
         load_input(d / "doc.FCStd", objects=["Nope"])
+
+
+def test_fcstd_draws_a_boolean_not_its_inputs(files):
+    d, _ = files
+    scene = load_input(d / "cut.FCStd").scene
+    assert sorted(o.name for o in scene.objects) == ["Ball", "Block", "Cut"]
 
 
 def test_scene_json_round_trip(files, tmp_path):
