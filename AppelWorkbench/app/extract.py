@@ -154,8 +154,9 @@ def _extract_one(acc, item, linear, tess):
             acc.triangles.append(tris + base)
         if kind == KIND_SOLID:
             _orient_outward(acc, first_face, first_chunk, verts, base)
+        candidates = _mesh_near_tangent(face_tris, face_ids, verts, 2 * tess.angular + tess.tangent_angle)
         acc.tangent.extend((obj_index, a, b) for a, b in _tangent_pairs(faces, face_ids, plane_normal,
-                                                                                  tess.tangent_angle))
+                                                                                  tess.tangent_angle, candidates))
     acc.vertices.append(verts)
     acc.n_vertices += len(verts)
 
@@ -279,10 +280,34 @@ def _orient_outward(acc, first_face, first_chunk, verts, base):
         acc.triangles[k] = acc.triangles[k][:, ::-1].copy()
 
 
-def _tangent_pairs(faces, face_ids, plane_normal, max_angle):
+def _mesh_near_tangent(face_tris, face_ids, verts, max_angle):
+    """Pairs (i, j) of B-rep faces whose mesh triangles meet somewhere at less than max_angle: the
+    only ones that can be tangent (the mesher keeps triangle normals within its angular deflection
+    of the surface), so the B-rep test runs on these alone."""
+    ids = [i for i in face_ids if len(face_tris[i])]
+    if not ids:
+        return set()
+    tris = np.concatenate([face_tris[i] for i in ids])
+    patch = np.concatenate([np.full(len(face_tris[i]), i) for i in ids])
+    n = np.cross(verts[tris[:, 1]] - verts[tris[:, 0]], verts[tris[:, 2]] - verts[tris[:, 0]])
+    n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+    e = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(len(tris)), 3)
+    order = np.lexsort((e[:, 1], e[:, 0]))
+    e, owner = e[order], owner[order]
+    same = np.all(e[1:] == e[:-1], axis=1)
+    a, b = owner[:-1][same], owner[1:][same]
+    cross = patch[a] != patch[b]
+    a, b = a[cross], b[cross]
+    near = np.abs(np.einsum("ij,ij->i", n[a], n[b])) >= np.cos(max_angle)
+    return {(int(min(p, q)), int(max(p, q))) for p, q in zip(patch[a][near], patch[b][near])}
+
+
+def _tangent_pairs(faces, face_ids, plane_normal, max_angle, candidates=None):
     """Pairs (i, j) of B-rep faces of one group that meet tangentially (G1) along a shared edge:
     the surface normals agree, up to sign, at three points along the edge. plane_normal: the
-    constant normals of planar faces (no surface projection needed for those)."""
+    constant normals of planar faces (no surface projection needed for those); candidates: the
+    only pairs worth testing (None: all)."""
     import FreeCAD
 
     owner = defaultdict(list)
@@ -305,6 +330,8 @@ def _tangent_pairs(faces, face_ids, plane_normal, max_angle):
     pairs = set()
     for h, fs in owner.items():
         if len(fs) != 2 or (min(fs), max(fs)) in pairs:
+            continue
+        if candidates is not None and (min(fs), max(fs)) not in candidates:
             continue
         edge = edge_of[h]
         if edge.isNull() or edge.Length <= 0:
