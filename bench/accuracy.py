@@ -277,13 +277,12 @@ def pareto(points):
     return idx
 
 
-def run(quick=False, out=sys.stdout):
+def run(quick=False, out=sys.stdout, studies=None, csv_path=CSV_PATH):
     rows = []
-    for study in STUDIES:
+    for study in studies or STUDIES:
         t0 = time.perf_counter()
         study(rows, quick)
         print(f"{study.__name__}: {time.perf_counter() - t0:.1f} s", file=out)
-    os.makedirs(RESULTS, exist_ok=True)
     from AppelWorkbench.output.atomic import atomic_write
     import io
     buf = io.StringIO()
@@ -291,8 +290,8 @@ def run(quick=False, out=sys.stdout):
     w.writeheader()
     for r in rows:
         w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
-    atomic_write(CSV_PATH, buf.getvalue())
-    print(f"wrote {CSV_PATH} ({len(rows)} rows)", file=out)
+    atomic_write(csv_path, buf.getvalue())
+    print(f"wrote {csv_path} ({len(rows)} rows)", file=out)
     return rows
 
 

@@ -97,5 +97,6 @@ def fit_transform(pic_min, pic_max, scale=None, margin_mm=5.0, fit_to=(277.0, 19
 
 
 def segments_to_layer(layer, seg):
-    for s in np.asarray(seg, float).reshape(-1, 4):
-        layer.add(np.array([[s[0], s[1]], [s[2], s[3]]]))
+    """Append (M,4) segments as two-point polylines (views of one array: no per-segment copies)."""
+    seg = np.ascontiguousarray(seg, dtype=float).reshape(-1, 2, 2)
+    layer.polylines.extend(list(seg))

@@ -58,3 +58,34 @@ def symbol_strokes(center, size, symbol=SYMBOL_PLUS, clip_x=None):
             return []
         return [np.array([[lo, y - r], [hi, y - r], [hi, y + r], [lo, y + r], [lo, y - r]])]
     raise ValueError(f"unknown symbol {symbol!r}")
+
+
+def symbol_polylines(xy, size, symbol=SYMBOL_PLUS, clip_x=None):
+    """All symbols at once: the polylines symbol_strokes gives site by site, in the same order.
+
+    xy (S,2) page centres, size (S,) full widths, clip_x optional (S,2) horizontal limits.
+    Returns one (n, k, 2) array of n polylines with k points each.
+    """
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    r = 0.5 * np.asarray(size, float).reshape(-1)
+    keep = r > 0
+    xy, r = xy[keep], r[keep]
+    x, y = xy[:, 0], xy[:, 1]
+    if clip_x is None:
+        lo, hi, inside = x - r, x + r, np.ones(len(x), bool)
+    else:
+        c = np.asarray(clip_x, float).reshape(-1, 2)[keep]
+        lo, hi = np.maximum(x - r, c[:, 0]), np.minimum(x + r, c[:, 1])
+        inside = (c[:, 0] <= x) & (x <= c[:, 1])
+    if symbol == SYMBOL_PLUS:
+        horiz = np.stack([np.stack([lo, y], 1), np.stack([hi, y], 1)], 1)
+        vert = np.stack([np.stack([x, y - r], 1), np.stack([x, y + r], 1)], 1)
+        both = np.stack([horiz, vert], 1).reshape(-1, 2, 2)          # site order: horizontal, vertical
+        ok = np.stack([hi > lo, inside], 1).reshape(-1)
+        return both[ok]
+    if symbol == SYMBOL_SQUARE:
+        ok = hi > lo
+        sq = np.stack([np.stack([lo, y - r], 1), np.stack([hi, y - r], 1), np.stack([hi, y + r], 1),
+                       np.stack([lo, y + r], 1), np.stack([lo, y - r], 1)], 1)
+        return sq[ok]
+    raise ValueError(f"unknown symbol {symbol!r}")

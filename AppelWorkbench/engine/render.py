@@ -14,7 +14,7 @@ import numpy as np
 
 from .drawing import LAYER_OUTLINE, LAYER_TONE, Drawing, PageTransform, fit_transform, segments_to_layer
 from .errors import InputError
-from .halftone import SYMBOLS, symbol_strokes
+from .halftone import SYMBOLS, symbol_polylines
 from .scene import Camera, Light, Scene
 from .tone import ToneSettings
 
@@ -199,11 +199,15 @@ def build_drawing(ctx: RenderContext, width_mm, height_mm):
         face = np.asarray(ctx.sites["face"])
         clip = ctx.sites.get("clip")
         layer_of = ctx.sites.get("layer")
-        for k in np.nonzero((face >= 0) & (size > 0))[0]:
-            cx = None if clip is None else tuple(tr.apply(np.array([[clip[k][0], 0.0], [clip[k][1], 0.0]]))[:, 0])
-            name = LAYER_TONE if layer_of is None else layer_of[k]
-            for poly in symbol_strokes(xy[k], size[k], st.symbol, cx):
-                d.layer(name).add(poly)
+        ok = (face >= 0) & (size > 0)
+        if clip is not None:
+            c = np.asarray(clip, float).reshape(-1, 2)
+            clip = c * tr.scale + tr.offset[0]   # picture x -> page x
+        names = np.full(len(size), LAYER_TONE, dtype=object) if layer_of is None else np.asarray(layer_of, dtype=object)
+        for name in dict.fromkeys(names[ok]):
+            sel = ok & (names == name)
+            polys = symbol_polylines(xy[sel], size[sel], st.symbol, None if clip is None else clip[sel])
+            d.layer(name).polylines.extend(list(polys))
     for name, seg in ctx.lines.items():
         if seg is not None and len(seg):
             segments_to_layer(d.layer(name), tr.apply_segments(seg))
