@@ -17,6 +17,7 @@
 // [section: includes] (each area adds its header on its own line below)
 #include "appel/raycast.h"
 #include "appel/section.h"
+#include "appel/pathorder.h"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -244,6 +245,20 @@ nb::tuple SectionSitesPy(InArray<int64_t> ivRow, InArray<double> ivU, InArray<in
 
 // [section: shadows] (shadow outlines)
 
+// [section: optimize] (plotter pen-path ordering)
+nb::tuple OrderStrokesBinding(InArray<double> ends, double startX, double startY, int twoOptPasses, int64_t maxBlock) {
+  RequireShape(ends, 2, 4, "ends");
+  const int64_t n = static_cast<int64_t>(ends.shape(0));
+  appel::PathOrder p;
+  {
+    nb::gil_scoped_release release;
+    p = appel::OrderStrokes(ends.data(), n, startX, startY, twoOptPasses, maxBlock);
+  }
+  const int64_t moves = p.twoOptMoves;
+  return nb::make_tuple(ToNumpy(std::move(p.order), {static_cast<size_t>(n)}),
+                        ToNumpy(std::move(p.reversed), {static_cast<size_t>(n)}), moves);
+}
+
 }  // namespace
 
 NB_MODULE(_appel, m) {
@@ -278,4 +293,7 @@ NB_MODULE(_appel, m) {
         "rows"_a, "xs_even"_a, "xs_odd"_a, "spacing"_a,
         "Roster sites along the rows from the intervals: (xy, h, face, lit bytes, clip).");
   // [section: defs shadows]
+  // [section: defs optimize]
+  m.def("order_strokes", &OrderStrokesBinding, "ends"_a, "start_x"_a, "start_y"_a, "two_opt_passes"_a, "max_block"_a,
+        "Greedy nearest-neighbour order with reversal (+ 2-opt) of strokes (N,4) start/end; -> order, reversed, moves.");
 }
