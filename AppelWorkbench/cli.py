@@ -17,6 +17,9 @@ SUBCOMMANDS = {
     "bench": "AppelWorkbench.commands.bench",
     "demo": "AppelWorkbench.commands.demo",
     "plan": "AppelWorkbench.commands.plan",
+    "plot": "AppelWorkbench.commands.plot",
+    "ports": "AppelWorkbench.commands.ports",
+    "emulate": "AppelWorkbench.commands.emulate",
 }
 
 

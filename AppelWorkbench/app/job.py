@@ -16,6 +16,7 @@ from ..engine.errors import InputError
 from ..engine.render import RenderSettings, render
 from ..engine.scene import Camera, Light
 from ..engine.tone import ToneSettings
+from ..output.hpgl import hpgl_request
 from .extract import Tessellation
 
 # Without --light, one distant light from over the viewer's left shoulder (in the camera frame x, y, z).
@@ -39,6 +40,7 @@ class Job:
     lines_json: str | None = None
     symbols_json: str | None = None
     write_png: bool = True
+    hpgl: tuple | None = None                           # (path, Device, HpglOptions) from commands/hpgl_options
 
 
 # ---- parsing of the option values ----------------------------------------------------------------
@@ -141,7 +143,7 @@ def job_from_settings(d) -> Job:
               lights=lights, settings=settings.validated(), tessellation=tess.validated(),
               outdir=str(d.get("output") or "out"), name=d.get("name"),
               lines_json=d.get("lines_json"), symbols_json=d.get("symbols_json"),
-              write_png=bool(d.get("png", True)))
+              write_png=bool(d.get("png", True)), hpgl=hpgl_request(d))
     if job.perspective and job.eye is None:
         raise InputError("--perspective needs --eye X,Y,Z (and optionally --target X,Y,Z)")
     if job.eye is not None and not job.perspective:
@@ -211,11 +213,26 @@ def run_job(job: Job, loaded=None) -> JobResult:
         texts.append((job.lines_json, json.dumps(result.lines_json()), "w"))
     if job.symbols_json:
         texts.append((job.symbols_json, json.dumps(result.symbols_json()), "w"))
+    if job.hpgl:
+        from ..output.hpgl import drawing_to_hpgl
+        path, device, options = job.hpgl
+        res = drawing_to_hpgl(result.drawing, device, options)
+        texts.append((path, res.text, "w"))
+        result.notes.append(hpgl_summary(res, device))
     written = write_picture(result.drawing, job.outdir, name, png=job.write_png, title=f"{name} ({job.settings.method})")
     for path, data, mode in texts:
         atomic_write(path, data, mode)
         written.append(path)
     return JobResult(result, written, loaded)
+
+
+def hpgl_summary(res, device):
+    """One line of pen-path statistics for the user (before -> after optimization, estimated plot time)."""
+    b, a = res.before, res.after
+    m, s = divmod(int(round(res.plot_time_s)), 60)
+    return (f"HPGL for {device.name}: {a.strokes} strokes ({b.strokes} before, {a.duplicates_dropped} duplicates "
+            f"dropped, {a.joins} joins), pen-up travel {b.pen_up_mm / 1000:.2f} m -> {a.pen_up_mm / 1000:.2f} m, "
+            f"{a.pen_lifts} pen lifts, estimated plot time {m} min {s:02d} s")
 
 
 def with_outdir(job: Job, outdir) -> Job:

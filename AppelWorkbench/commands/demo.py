@@ -46,6 +46,20 @@ def write_svg_png(run: DemoRun):
                          title=f"Appel 1968, Fig. 1: console ({run.result.settings.method})")
 
 
+def write_hpgl(run: DemoRun):
+    """demo.hpgl: the drawing for an HP 7475A on A4, pen paths optimized (plot it: bin/appel plot)."""
+    from ..app.job import hpgl_summary
+    from ..output.atomic import atomic_write
+    from ..output.devices import load_device
+    from ..output.hpgl import HpglOptions, drawing_to_hpgl
+
+    device = load_device("hp7475a")
+    res = drawing_to_hpgl(run.result.drawing, device, HpglOptions())
+    atomic_write(run.path("hpgl"), res.text)
+    print(hpgl_summary(res, device))
+    return [run.path("hpgl")]
+
+
 def save_document(run: DemoRun):
     """demo.FCStd: the model objects (and whatever pages earlier steps added), saved atomically."""
     os.makedirs(run.outdir, exist_ok=True)
@@ -82,8 +96,8 @@ def write_pdf(run: DemoRun):
     return export_fcstd(run.path("FCStd"), run.page.Name, pdf=run.path("pdf"))
 
 
-# The TechDraw page goes before save_document so demo.FCStd holds it; demo.hpgl is a further row.
-OUTPUT_STEPS = [write_svg_png, add_page, save_document, write_pdf]
+# The TechDraw page goes before save_document so demo.FCStd holds it.
+OUTPUT_STEPS = [write_svg_png, write_hpgl, add_page, save_document, write_pdf]
 
 
 def main(args):

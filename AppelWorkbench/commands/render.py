@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..engine.halftone import SYMBOLS
 from ..engine.render import METHODS
+from .hpgl_options import KEYS as HPGL_KEYS, add_hpgl_arguments
 
 
 def add_arguments(p):
@@ -59,6 +60,7 @@ def add_output_arguments(p):
     g.add_argument("--lines-json", metavar="FILE", help="write the drawn lines (picture frame, model mm) as JSON")
     g.add_argument("--symbols-json", metavar="FILE", help="write every symbol site as JSON")
     g.add_argument("--no-png", dest="png", action="store_false", default=None, help="skip the PNG preview")
+    add_hpgl_arguments(p)
 
 
 def settings_from_args(args):
@@ -69,7 +71,7 @@ def settings_from_args(args):
     for key in ("input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
                 "method", "spacing", "scale", "symbol", "contrast", "flight", "ftone", "hidden", "tangent_edges",
                 "linear_deflection", "angular_deflection", "output", "name", "lines_json", "symbols_json", "png",
-                "force", "skip", "light_rays"):
+                "force", "skip", "light_rays", *HPGL_KEYS):
         v = getattr(args, key, None)
         if v is not None:
             d[key] = v

@@ -21,8 +21,8 @@ class OptimizeSettings:
     dedupe: bool = True
     join: bool = True
     order: bool = True
-    two_opt_passes: int = 2        # 0 = greedy nearest neighbour only
-    max_block: int = 2000          # longest block a 2-opt move may reverse (bounds the work per move)
+    two_opt_passes: int = 1        # 0 = greedy nearest neighbour only
+    max_block: int = 5000          # longest block a 2-opt move may reverse (bounds the work per move)
     tolerance_mm: float = DEFAULT_TOLERANCE_MM
     start: tuple = (0.0, 0.0)      # where the pen starts (page mm)
 
@@ -211,7 +211,7 @@ def join_touching(strokes: Strokes, tol=DEFAULT_TOLERANCE_MM):
     return strokes.assemble(stroke, rev, new), joins
 
 
-def order_strokes(strokes: Strokes, start=(0.0, 0.0), two_opt_passes=2, max_block=2000, tol=DEFAULT_TOLERANCE_MM):
+def order_strokes(strokes: Strokes, start=(0.0, 0.0), two_opt_passes=1, max_block=5000, tol=DEFAULT_TOLERANCE_MM):
     """Nearest-neighbour order with reversal over a grid index, then 2-opt (compiled core); strokes that end where
     the next begins are merged. Returns (strokes, 2-opt moves)."""
     n = len(strokes)

@@ -169,3 +169,37 @@ def drawing_to_hpgl(drawing, device: Device, options: HpglOptions = HpglOptions(
             start = tuple(polys[-1][-1])
     cmds += ["PU;", "SP0;"]
     return HpglResult("\n".join(cmds) + "\n", before, after, total_time, pens, bbox)
+
+
+def hpgl_request(d):
+    """(path, Device, HpglOptions) from settings keys, or None when no --hpgl is asked for."""
+    if not d.get("hpgl"):
+        return None
+    from dataclasses import replace
+
+    from .devices import load_device
+
+    device = load_device(str(d.get("device") or "hp7475a"))
+    speeds = _pairs(d.get("pen_speed"), "--pen-speed")
+    opt = OptimizeSettings()
+    if d.get("two_opt") is not None:
+        if int(d["two_opt"]) < 0:
+            raise InputError("--two-opt must be 0 or more passes")
+        opt = replace(opt, two_opt_passes=int(d["two_opt"]))
+    options = HpglOptions(paper=d.get("paper"), placement=d.get("place") or "center",
+                          rotation=d.get("rotate"), pen_map=parse_pen_map(d.get("pen") or ()),
+                          pen_speeds=tuple(speeds), optimize=opt)
+    device.paper(options.paper)          # an unknown paper fails before any rendering
+    return str(d["hpgl"]), device, options
+
+
+def _pairs(items, what):
+    out = []
+    for item in ([items] if isinstance(items, str) else items or ()):
+        for part in str(item).split(","):
+            pen, sep, v = part.partition("=")
+            try:
+                out.append((int(pen), float(v)))
+            except ValueError:
+                raise InputError(f"bad {what} item {part!r}; write PEN=CM_S, e.g. {what} 1=20") from None
+    return out

@@ -391,3 +391,31 @@ def progress_printer(stream=sys.stderr, width=30):
             stream.write("\n")
         stream.flush()
     return show
+
+
+def check_fits(text, device: Device, paper=None):
+    """InputError when the HPGL moves outside the device's paper range (nothing is sent)."""
+    p = device.paper(paper)
+    st, lo, hi = PenState(), [np.inf, np.inf], [-np.inf, -np.inf]
+    for c in split_commands(text):
+        st, _ = step(st, c)
+        if mnemonic(c) in ("PU", "PD", "PA", "PR"):
+            lo = [min(lo[0], st.x), min(lo[1], st.y)]
+            hi = [max(hi[0], st.x), max(hi[1], st.y)]
+    if np.isfinite(lo[0]) and (lo[0] < p.x[0] or lo[1] < p.y[0] or hi[0] > p.x[1] or hi[1] > p.y[1]):
+        raise InputError(f"the HPGL reaches ({lo[0]:.0f},{lo[1]:.0f})-({hi[0]:.0f},{hi[1]:.0f}) but {device.name} paper "
+                         f"{p.name} is ({p.x[0]},{p.y[0]})-({p.x[1]},{p.y[1]}); use a larger --paper or export the "
+                         "drawing again for this paper")
+
+
+def send_hpgl(text, device: Device, port, settings: SendSettings | None = None, journal_file=None, resume=False,
+              progress=None, source_name="job"):
+    """Plot HPGL text on `port` (the GUI's Send to plotter and `bin/appel plot`). Returns the sender's stats."""
+    settings = settings or SendSettings(handshake=device.handshake, baud=device.baud)
+    if journal_file is None:
+        journal_file = os.path.join(os.path.expanduser("~"), ".cache", "appel", "plot.journal")
+        os.makedirs(os.path.dirname(journal_file), exist_ok=True)
+    if progress is None and (settings.progress or (settings.progress is None and sys.stderr.isatty())):
+        progress = progress_printer()
+    sender = Sender(text, device, port, settings, journal_file, source_name)
+    return sender.run(resume=resume, on_progress=progress or None)
