@@ -4,7 +4,10 @@ XON/XOFF or CTS-style backpressure, loud overflow, line drops for fault injectio
 from __future__ import annotations
 
 import os
+import fcntl
 import select
+import struct
+import termios
 import sys
 import threading
 import time
@@ -16,6 +19,8 @@ from ..engine.drawing import Drawing
 from .hpgl_interp import PenState, mnemonic, step
 
 XON, XOFF = b"\x11", b"\x13"
+UART_FIFO = 16          # bytes a UART still sends after it is told to stop
+XOFF_SLACK = 512        # bytes a sender may queue after an XOFF reached it before we call it ignored
 FAULTS = ("cable", "power")
 
 
@@ -60,6 +65,9 @@ class PlotterEmulator:
         self.error = None
         self.line_up = False
         self.xoff_sent = False
+        self.xoff_at = 0
+        self.queued_at_xoff = 0
+        self.most_after_xoff = 0          # most bytes that arrived after an XOFF (the sender's reaction)
         self.busy_until = 0.0
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -133,8 +141,25 @@ class PlotterEmulator:
         self._drop()
         self._stop.set()
 
+    def _queued(self):
+        """Bytes the sender has written that wait in the pty (the host's transmit queue)."""
+        return struct.unpack("i", fcntl.ioctl(self.master, termios.FIONREAD, b"\0\0\0\0"))[0]
+
     def _receive(self):
         want = 4096 if self.handshake != "rtscts" else max(0, self.free())
+        if self.handshake == "xonxoff" and self.xoff_sent:
+            # After XOFF the host's transmitter stops: what waits in the pty stays there, but for a UART's
+            # FIFO. A sender that ignores XOFF keeps queueing: that is an error, reported loudly.
+            queued = self._queued()
+            if queued - self.queued_at_xoff > XOFF_SLACK:
+                raise EmulatorOverflow(f"OVERFLOW: the sender ignored XOFF ({queued - self.queued_at_xoff} bytes "
+                                       "written after it)")
+            want = min(want, max(0, UART_FIFO - (self.bytes_received - self.xoff_at)))
+            if want == 0:
+                time.sleep(0.002)
+                return
+        elif self.handshake == "xonxoff":
+            want = min(want, max(1, self.free() - self.xoff_free + 1))    # up to the XOFF threshold
         if self.drop_after is not None:
             want = min(want, self.drop_after - self.bytes_received)
         if want <= 0:
@@ -149,6 +174,8 @@ class PlotterEmulator:
         for b in data:
             self.bytes_received += 1
             self._byte(b)
+            if self.xoff_sent:
+                self.most_after_xoff = max(self.most_after_xoff, self.bytes_received - self.xoff_at)
             if self.handshake == "xonxoff" and not self.xoff_sent and self.free() < self.xoff_free:
                 self._flow()              # XOFF as soon as the threshold is crossed, byte by byte
         self.max_fill = max(self.max_fill, len(self.buffer))
@@ -265,6 +292,8 @@ class PlotterEmulator:
         if not self.xoff_sent and free < self.xoff_free:
             self._send(XOFF)
             self.xoff_sent = True
+            self.xoff_at = self.bytes_received
+            self.queued_at_xoff = self._queued()
         elif self.xoff_sent and free >= self.xon_free:
             self._send(XON)
             self.xoff_sent = False

@@ -171,13 +171,16 @@ class Sender:
         import serial
         try:
             if self.s.pace_baud and self.s.handshake != "rtscts":
-                # Byte by byte timing of a real line: 10 bits a byte. Small writes keep XOFF effective.
-                step_n = 16
-                for i in range(0, len(data), step_n):
-                    part = data[i:i + step_n]
+                # The timing of a real line (10 bits a byte) in small writes, so an XOFF stops us quickly.
+                for i in range(0, len(data), 16):
+                    part = data[i:i + 16]
+                    now = time.monotonic()
+                    # (5 ms of credit so an oversleep does not slow the average below the baud rate)
+                    self.line_free_at = max(self.line_free_at, now - 0.005) + len(part) * 10.0 / self.s.baud
+                    if self.line_free_at - now > 0.002:
+                        time.sleep(self.line_free_at - now)
                     self.ser.write(part)
                     self._read_answers()
-                    time.sleep(len(part) * 10.0 / self.s.baud)
             else:
                 self.ser.write(data)
         except serial.SerialTimeoutException:
@@ -236,6 +239,7 @@ class Sender:
         self.stats["resumed_from"] = start
         self.ser = open_port(self.port, self.s.baud, self.s.handshake, self.s.timeout_s)
         self.rx, self.numbers, self.pending_oa = b"", [], collections.deque()
+        self.line_free_at = 0.0
         old = signal.signal(signal.SIGINT, self._on_sigint) if _main_thread() else None
         done = False
         try:
@@ -294,7 +298,7 @@ class Sender:
                     self.stats["esc_b_queries"] += 1
                     free_budget = free // 2
                     if free_budget < len(data):
-                        time.sleep(0.01)
+                        time.sleep(0.003)           # let the pen make room
                 free_budget -= len(data)
             elif self.s.handshake == "none":
                 # Throttle: model the plotter draining at `throttle` x the profile's speeds; keep it half full.

@@ -1,0 +1,117 @@
+"""The sender against the emulator on a real pty: every handshake with a 256-byte buffer draws exactly the
+Drawing's segments without overflow; 20 line drops at random byte offsets, each followed by --resume, end with
+every stroke drawn once or (bounded) twice and nothing foreign."""
+
+import numpy as np
+import pytest
+
+from AppelWorkbench.output.hpgl import drawing_to_hpgl
+from AppelWorkbench.output.hpgl_interp import PenState, split_commands, step
+from AppelWorkbench.output.plotter import PlotterError, Sender, SendSettings
+
+from plotkit import EmulatorProcess, compare_strokes, emulator, fast_device
+
+BAUD = 230400
+
+
+def settings(mode, **kw):
+    return SendSettings(**{"handshake": mode, "baud": BAUD, "timeout_s": 5.0, **kw})
+
+
+@pytest.mark.parametrize("mode", ["query", "xonxoff", "rtscts", "none"])
+def test_round_trip_in_every_handshake_mode(mode, test_drawing, tmp_path):
+    device = fast_device()
+    text = drawing_to_hpgl(test_drawing, device).text
+    emu = EmulatorProcess(mode, device)
+    try:
+        port = emu.start()
+        journal = tmp_path / "job.journal"
+        stats = Sender(text, device, port, settings(mode), str(journal)).run()
+        assert emu.wait_idle(30)
+        st = emu.state()
+        assert st["error"] is None, st["error"]
+        assert st["max_fill"] <= 256
+        print(f"{mode}: fullest buffer {st['max_fill']}, most bytes after an XOFF {st['after_xoff']}")
+        missing, foreign, dup = compare_strokes(test_drawing, device, st["segments"])
+        assert not missing and not foreign and dup == 0
+        assert not journal.exists()                  # a finished job leaves no journal
+        assert stats["oa_queries"] > 10 and (mode != "query" or stats["esc_b_queries"] > 0)
+    finally:
+        emu.stop()
+
+
+@pytest.mark.parametrize("mode,words", [("none", "OVERFLOW: byte"), ("xonxoff", "ignored XOFF")])
+def test_the_emulator_fails_loudly_when_a_sender_overflows_it(mode, words, test_drawing):
+    device = fast_device()
+    text = drawing_to_hpgl(test_drawing, device).text
+    emu = emulator(mode, device)
+    try:
+        port = emu.start()
+        import serial
+        with serial.Serial(port, BAUD) as ser:               # no flow control at all: cat file > port
+            try:
+                ser.write(text.encode())
+            except serial.SerialException:
+                pass
+        for _ in range(200):
+            if emu.error:
+                break
+            import time
+            time.sleep(0.01)
+        assert emu.error and words in emu.error
+    finally:
+        emu.stop()
+
+
+def redraw_bound(text, window):
+    """Most segments in any run of consecutive commands within `window` bytes: what one fault can redraw."""
+    st, lens, segs = PenState(), [], []
+    for c in split_commands(text):
+        st, s = step(st, c)
+        lens.append(len(c.encode()))
+        segs.append(len(s))
+    best, j, total, count = 0, 0, 0, 0
+    for i in range(len(lens)):
+        while j < len(lens) and total + lens[j] <= window:
+            total += lens[j]
+            count += segs[j]
+            j += 1
+        best = max(best, count)
+        total -= lens[i]
+        count -= segs[i]
+    return best
+
+
+def test_line_drops_at_20_random_offsets_then_resume(small_drawing, tmp_path):
+    device = fast_device()
+    text = drawing_to_hpgl(small_drawing, device).text
+    rng = np.random.default_rng(1968)
+    offsets = sorted(rng.integers(20, len(text) - 20, 20).tolist())
+    bound = redraw_bound(text, 256 + 3)
+    worst = 0
+    for k, offset in enumerate(offsets):
+        fault = ("cable", "power")[k % 2]
+        emu = EmulatorProcess("query", device, drop_after=offset, fault=fault)
+        journal = tmp_path / f"job{k}.journal"
+        try:
+            port = emu.start()
+            with pytest.raises(PlotterError, match="lost the plotter .* --resume"):
+                Sender(text, device, port, settings("query"), str(journal)).run()
+            assert journal.exists()
+            if k % 4 < 2:
+                emu.wait_idle(10)        # the cable goes back in after the plotter ran dry; else at once
+            port = emu.reconnect()
+            stats = Sender(text, device, port, settings("query"), str(journal)).run(resume=True)
+            assert emu.wait_idle(30)
+            st = emu.state()
+            assert st["error"] is None, st["error"]
+            missing, foreign, dup = compare_strokes(small_drawing, device, st["segments"])
+            assert not missing, f"offset {offset} ({fault}): {len(missing)} strokes lost"
+            assert not foreign, f"offset {offset} ({fault}): foreign strokes {sorted(foreign)[:3]}"
+            assert dup <= bound, f"offset {offset} ({fault}): {dup} strokes drawn twice > bound {bound}"
+            assert stats["resumed_from"] > 0 or offset < 200
+            worst = max(worst, dup)
+            assert not journal.exists()
+        finally:
+            emu.stop()
+    print(f"fault injection: 20 drops, worst {worst} strokes drawn twice (bound {bound})")
