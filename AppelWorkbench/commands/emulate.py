@@ -13,6 +13,7 @@ def add_arguments(p):
     p.add_argument("--buffer", type=int, default=256, metavar="BYTES", help="input buffer size (default 256)")
     p.add_argument("--handshake", choices=HANDSHAKES, default="query", help="flow control to honour (default query)")
     p.add_argument("--speed", type=float, metavar="MM_S", help="pen speed in mm/s (default: the profile's)")
+    p.add_argument("--lift", type=float, metavar="S", help="pen lift/drop time in s (default: the profile's)")
     p.add_argument("--svg", metavar="FILE", help="write what was drawn as SVG (on exit)")
     p.add_argument("--png", metavar="FILE", help="write what was drawn as PNG (on exit)")
     p.add_argument("--link", metavar="PATH", help="also make PATH a symlink to the pty (a stable port name)")
@@ -34,7 +35,7 @@ def main(args):
         raise InputError("--buffer must be at least 16 bytes")
     speed = args.speed or 10.0 * dev.pen_down_cm_s
     emu = PlotterEmulator(args.buffer, args.handshake, dev.units_per_mm, pen_down_mm_s=speed,
-                          pen_up_mm_s=args.speed or 10.0 * dev.pen_up_cm_s, pen_lift_s=dev.pen_lift_s,
+                          pen_up_mm_s=args.speed or 10.0 * dev.pen_up_cm_s, pen_lift_s=dev.pen_lift_s if args.lift is None else args.lift,
                           answers=not args.silent, drop_after=args.drop_after, fault=args.fault,
                           log=lambda m: print(f"emulator: {m}", file=sys.stderr, flush=True))
     port = emu.start()
@@ -44,13 +45,17 @@ def main(args):
         os.symlink(port, args.link)
     print(f"plotter emulator ({dev.name} units, {args.buffer}-byte buffer, handshake {args.handshake}) on {port}",
           flush=True)
+    last_bytes, last_change = -1, time.monotonic()
     try:
         while emu.error is None:
             time.sleep(0.05)
             if not emu.line_up and args.drop_after is not None and emu.bytes_received >= args.drop_after:
                 emu.wait_idle(timeout=60)
                 break
-            if args.exit_idle and emu.segments and emu.wait_idle(timeout=0.01, settle=args.exit_idle):
+            busy = emu.buffer_has_command() or time.monotonic() < emu.busy_until
+            if emu.bytes_received != last_bytes or busy:
+                last_bytes, last_change = emu.bytes_received, time.monotonic()
+            elif args.exit_idle and emu.segments and time.monotonic() - last_change >= args.exit_idle:
                 break
     except KeyboardInterrupt:
         pass
