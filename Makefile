@@ -9,7 +9,7 @@ CORE      := AppelWorkbench/_appel$(EXT)
 CPP_SRC   := $(shell find AppelWorkbench/cpp tests/cpp -name '*.cpp' -o -name '*.h') CMakeLists.txt
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: all deps venv build demo test test-cpp test-engine test-freecad test-sanitize fuzz bench clean gallery bench-venv bench-rays
+.PHONY: all deps venv build demo test test-cpp test-engine test-freecad test-sanitize fuzz bench clean gallery bench-venv bench-rays bench-plot
 
 all: build
 
@@ -66,6 +66,10 @@ bench-venv: $(BENCH_VENV)/.stamp
 # Ray engine throughput against embreex on the same rays (bench/results/rays.json).
 bench-rays: build bench-venv
 	$(PY) bench/bench_rays.py
+
+# Pen-path optimization against vpype linesort (bench/results/plot.json).
+bench-plot: build bench-venv
+	$(VPY) bench/bench_plot.py
 
 clean:
 	rm -rf $(BUILD) build-asan $(CORE) out

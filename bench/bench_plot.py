@@ -1,0 +1,154 @@
+"""Pen-path optimization against vpype's linesort on the same drawings; 200,000 strokes for speed.
+
+Run: make bench-venv && .venv/bin/python bench/bench_plot.py [--quick]
+Drawings: halftones (method "points", else the best shading method on main) of the demo's Fig. 1 console
+and of as1-oc-214.stp, plus synthetic plus-sign halftones of 20,000 and 200,000 strokes. For each, the
+pen-up travel between consecutive strokes (vpype's own measure, LineCollection.pen_up_length) before and
+after: ours (dedupe + join + grid nearest neighbour + 2-opt, engine/optimize.py) and vpype 1.15 in
+.venv-bench (`linesort`, `linemerge linesort`, and `linesort --two-opt` on the small drawings). Times are
+single-threaded medians of 3 runs for ours, one run for vpype; the machine is shared: read the ratios.
+Writes bench/results/plot.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+from AppelWorkbench.engine.halftone import roster, symbol_strokes  # noqa: E402
+from AppelWorkbench.engine.optimize import OptimizeSettings, Strokes, optimize, path_stats  # noqa: E402
+
+BENCH_PY = os.path.join(ROOT, ".venv-bench", "bin", "python")
+RESULTS = os.path.join(ROOT, "bench", "results", "plot.json")
+MODELS = "/work/shared/models" if os.path.isdir("/work/shared/models") else os.path.join(os.path.dirname(ROOT),
+                                                                                          "shared", "models")
+
+
+def synthetic(n_strokes, seed=1968):
+    """Plus signs of random size on Appel's staggered roster over an A4 page, shuffled: n_strokes strokes."""
+    rng = np.random.default_rng(seed)
+    spacing = np.sqrt(267 * 180 / (n_strokes / 2))
+    sites, _ = roster((5, 5), (272, 185), spacing)
+    polys = []
+    for c in sites:
+        polys += symbol_strokes(c, rng.uniform(0.15, 0.9) * spacing)
+    polys = polys[:n_strokes]
+    order = rng.permutation(len(polys))
+    return [polys[i] for i in order]
+
+
+def rendered(kind):
+    """Polylines of every layer of a shaded rendering (needs FreeCAD); None when it cannot be made here."""
+    from AppelWorkbench.engine.render import METHODS, RenderSettings, render
+    from AppelWorkbench.engine.scene import Camera, Light
+    method = next((m for m in ("points", "cutting-planes") if m in METHODS), None)
+    if method is None:
+        return None, "no shading method on main"
+    from AppelWorkbench.app.freecad_env import load_freecad
+    FreeCAD = load_freecad()
+    if kind == "demo":
+        from AppelWorkbench.app.examples import load_example
+        from AppelWorkbench.app.extract import extract_objects
+        console = load_example("console")
+        doc = FreeCAD.newDocument("BenchPlot")
+        try:
+            objects = console.build(doc)
+            scene = extract_objects(objects)
+            view = console.VIEWS["fig1"]
+            camera = Camera.orthographic(view["view_dir"], view["up"])
+            lights = [Light(direction=L["direction"], intensity=L["intensity"]) for L in console.LIGHTS]
+            d = render(scene, camera, lights, RenderSettings(method=method, spacing_mm=1.0)).drawing
+        finally:
+            FreeCAD.closeDocument(doc.Name)
+    else:
+        from AppelWorkbench.app.inputs import load_input
+        from AppelWorkbench.app.job import default_lights
+        loaded = load_input(os.path.join(MODELS, "as1-oc-214.stp"))
+        camera = loaded.camera or Camera.orthographic((1.0, -1.0, 0.8), (0, 0, 1))
+        d = render(loaded.scene, camera, default_lights(camera), RenderSettings(method=method, spacing_mm=1.0)).drawing
+    return [p for layer in d.layers.values() for p in layer.polylines], method
+
+
+def ours(polys, passes):
+    """Median time of 3 runs and the result of the last."""
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        res = optimize(polys, OptimizeSettings(two_opt_passes=passes))
+        times.append(time.perf_counter() - t0)
+    after = path_stats(Strokes.from_polylines(res.polylines), from_start=False)
+    return {"seconds": statistics.median(times), "pen_up": after.pen_up_mm, "strokes": after.strokes,
+            "stages_s": {k: round(v, 4) for k, v in res.seconds.items()}}
+
+
+def vpype_runs(polys, two_opt):
+    s = Strokes.from_polylines(polys)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "strokes.npz")
+        np.savez(path, pts=s.pts, off=s.off)
+        args = [BENCH_PY, os.path.join(ROOT, "bench", "vpype_linesort.py"), path] + (["--two-opt"] if two_opt else [])
+        p = subprocess.run(args, capture_output=True, text=True, timeout=3600)
+    if p.returncode != 0:
+        raise SystemExit(f"vpype run failed: {p.stderr.strip().splitlines()[-1] if p.stderr else p.returncode}")
+    return json.loads(p.stdout)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="small drawings only, no 200,000-stroke vpype run")
+    args = ap.parse_args()
+    if not os.path.exists(BENCH_PY):
+        raise SystemExit("no .venv-bench: run make bench-venv first")
+    drawings = []
+    for kind in ("demo", "as1-oc-214"):
+        try:
+            polys, how = rendered(kind)
+        except Exception as e:                     # FreeCAD missing or the model fails: say so in the results
+            polys, how = None, f"not rendered: {type(e).__name__}: {e}"
+        drawings.append((f"{kind} halftone", polys, how))
+    drawings.append(("synthetic 20k", synthetic(20_000), "plus signs, staggered roster"))
+    if not args.quick:
+        drawings.append(("synthetic 200k", synthetic(200_000), "plus signs, staggered roster"))
+    out = {"machine": os.uname().nodename, "cpu_count": os.cpu_count(), "when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+           "drawings": []}
+    for name, polys, how in drawings:
+        if not polys:
+            out["drawings"].append({"name": name, "skipped": how})
+            print(f"{name}: skipped ({how})")
+            continue
+        before = path_stats(Strokes.from_polylines(polys), from_start=False)
+        row = {"name": name, "source": how, "strokes": len(polys), "pen_up_before": before.pen_up_mm,
+               "ours_greedy": ours(polys, 0), "ours_2opt": ours(polys, OptimizeSettings.two_opt_passes)}
+        vp = vpype_runs(polys, two_opt=len(polys) <= 20_000)
+        row["vpype_version"] = vp["vpype"]
+        for r in vp["runs"]:
+            row["vpype " + r["pipeline"].replace("--tolerance 0.001 ", "").replace(" --passes 250", "")] = r
+        ls = row["vpype linesort"]
+        row["ratio_pen_up_ours_vs_linesort"] = row["ours_2opt"]["pen_up"] / ls["pen_up"] if ls["pen_up"] else None
+        row["speedup_vs_linesort"] = ls["seconds"] / row["ours_2opt"]["seconds"]
+        out["drawings"].append(row)
+        print(f"{name}: {len(polys)} strokes, pen-up {before.pen_up_mm:.0f} -> ours {row['ours_2opt']['pen_up']:.0f} "
+              f"({row['ours_2opt']['seconds']:.2f} s; greedy {row['ours_greedy']['pen_up']:.0f} in "
+              f"{row['ours_greedy']['seconds']:.2f} s) vs vpype linesort {ls['pen_up']:.0f} ({ls['seconds']:.2f} s)"
+              + "".join(f"; {k} {v['pen_up']:.0f} ({v['seconds']:.2f} s)" for k, v in row.items()
+                        if k.startswith("vpype ") and k != "vpype linesort" and isinstance(v, dict)))
+    os.makedirs(os.path.dirname(RESULTS), exist_ok=True)
+    from AppelWorkbench.output.atomic import atomic_write
+    atomic_write(RESULTS, json.dumps(out, indent=1) + "\n")
+    print(f"wrote {RESULTS}")
+
+
+if __name__ == "__main__":
+    main()
