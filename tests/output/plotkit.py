@@ -111,7 +111,8 @@ class EmulatorProcess:
 
 
 def _serve(conn, handshake, units_per_mm, kw):
-    emu = PlotterEmulator(256, handshake, units_per_mm, pen_down_mm_s=EMU_SPEED_MM_S, pen_up_mm_s=EMU_SPEED_MM_S, **kw)
+    speed = kw.pop("speed", EMU_SPEED_MM_S)
+    emu = PlotterEmulator(256, handshake, units_per_mm, pen_down_mm_s=speed, pen_up_mm_s=speed, **kw)
     while True:
         cmd, *args = conn.recv()
         if cmd == "start":
@@ -121,7 +122,7 @@ def _serve(conn, handshake, units_per_mm, kw):
         elif cmd == "wait_idle":
             conn.send(emu.wait_idle(*args))
         elif cmd == "state":
-            conn.send({"segments": list(emu.segments), "error": emu.error, "max_fill": emu.max_fill, "after_xoff": emu.most_after_xoff,
+            conn.send({"segments": list(emu.segments), "error": emu.error, "max_fill": emu.max_fill, "after_xoff": emu.most_after_xoff, "pen_down": emu.state.down,
                        "bytes": emu.bytes_received})
         elif cmd == "stop":
             emu.stop()

@@ -48,6 +48,31 @@ def test_emulate_and_plot_from_the_command_line(hpgl_file, tmp_path):
             emu.kill()
 
 
+def test_ctrl_c_lifts_the_pen_stops_and_resume_finishes(hpgl_file, small_drawing):
+    import signal
+    import time
+    from plotkit import compare_strokes
+    emu = EmulatorProcess("query", fast_device(), speed=300.0)      # slow pen: the plot takes seconds
+    journal = str(hpgl_file) + ".journal"
+    try:
+        port = emu.start()
+        p = subprocess.Popen(APPEL + ["plot", str(hpgl_file), "--port", port, "--baud", "230400", "--no-progress"],
+                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(1.5)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 2 and "stopped by the user" in err and "paused with the pen up" in err, err
+        assert os.path.exists(journal)
+        assert emu.wait_idle(30) and not emu.state()["pen_down"]
+        code, _, err = run("plot", hpgl_file, "--port", port, "--baud", 230400, "--no-progress", "--resume")
+        assert code == 0, err
+        assert emu.wait_idle(60)
+        missing, foreign, _ = compare_strokes(small_drawing, load_device("hp7475a"), emu.state()["segments"])
+        assert not missing and not foreign and not os.path.exists(journal)
+    finally:
+        emu.stop()
+
+
 def test_ports_lists_without_error():
     code, out, err = run("ports")
     assert code == 0 and err == ""
