@@ -1,12 +1,13 @@
 """Pen-path optimization against vpype's linesort on the same drawings; 200,000 strokes for speed.
 
 Run: make bench-venv && .venv/bin/python bench/bench_plot.py [--quick]
-Drawings: halftones (method "points", else the best shading method on main) of the demo's Fig. 1 console
-and of as1-oc-214.stp, plus synthetic plus-sign halftones of 20,000 and 200,000 strokes. For each, the
+Drawings: halftones (method "points", else "cutting-planes") of the demo's Fig. 1 console and of
+as1-oc-214.stp (1 mm spacing), plus synthetic plus-sign halftones of 20,000 and 200,000 strokes. For each, the
 pen-up travel between consecutive strokes (vpype's own measure, LineCollection.pen_up_length) before and
 after: ours (dedupe + join + grid nearest neighbour + 2-opt, engine/optimize.py) and vpype 1.15 in
-.venv-bench (`linesort`, `linemerge linesort`, and `linesort --two-opt` on the small drawings). Times are
-single-threaded medians of 3 runs for ours, one run for vpype; the machine is shared: read the ratios.
+.venv-bench (`linesort`; `linemerge linesort` up to 50,000 strokes; `linesort --two-opt` up to 5,000).
+Times are CPU seconds of the process (one core; both are single-threaded), medians of 3 runs for ours,
+one run for vpype; wall times are kept too. The machine is shared: read the ratios.
 Writes bench/results/plot.json.
 """
 
@@ -83,22 +84,25 @@ def rendered(kind):
 
 def ours(polys, passes):
     """Median time of 3 runs and the result of the last."""
-    times = []
+    times, cpu = [], []
     for _ in range(3):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = optimize(polys, OptimizeSettings(two_opt_passes=passes))
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     after = path_stats(Strokes.from_polylines(res.polylines), from_start=False)
-    return {"seconds": statistics.median(times), "pen_up": after.pen_up_mm, "strokes": after.strokes,
+    return {"seconds": statistics.median(times), "cpu_seconds": statistics.median(cpu), "pen_up": after.pen_up_mm,
+            "strokes": after.strokes,
             "stages_s": {k: round(v, 4) for k, v in res.seconds.items()}}
 
 
-def vpype_runs(polys, two_opt):
+def vpype_runs(polys, merge, two_opt):
     s = Strokes.from_polylines(polys)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "strokes.npz")
         np.savez(path, pts=s.pts, off=s.off)
-        args = [BENCH_PY, os.path.join(ROOT, "bench", "vpype_linesort.py"), path] + (["--two-opt"] if two_opt else [])
+        args = [BENCH_PY, os.path.join(ROOT, "bench", "vpype_linesort.py"), path] + (["--merge"] if merge else []) + \
+            (["--two-opt"] if two_opt else [])
         p = subprocess.run(args, capture_output=True, text=True, timeout=3600)
     if p.returncode != 0:
         raise SystemExit(f"vpype run failed: {p.stderr.strip().splitlines()[-1] if p.stderr else p.returncode}")
@@ -131,18 +135,19 @@ def main():
         before = path_stats(Strokes.from_polylines(polys), from_start=False)
         row = {"name": name, "source": how, "strokes": len(polys), "pen_up_before": before.pen_up_mm,
                "ours_greedy": ours(polys, 0), "ours_2opt": ours(polys, OptimizeSettings.two_opt_passes)}
-        vp = vpype_runs(polys, two_opt=len(polys) <= 20_000)
+        vp = vpype_runs(polys, merge=len(polys) <= 50_000, two_opt=len(polys) <= 5_000)
         row["vpype_version"] = vp["vpype"]
         for r in vp["runs"]:
             row["vpype " + r["pipeline"].replace("--tolerance 0.001 ", "").replace(" --passes 250", "")] = r
         ls = row["vpype linesort"]
         row["ratio_pen_up_ours_vs_linesort"] = row["ours_2opt"]["pen_up"] / ls["pen_up"] if ls["pen_up"] else None
-        row["speedup_vs_linesort"] = ls["seconds"] / row["ours_2opt"]["seconds"]
+        row["cpu_speedup_vs_linesort"] = ls["cpu_seconds"] / row["ours_2opt"]["cpu_seconds"]
         out["drawings"].append(row)
         print(f"{name}: {len(polys)} strokes, pen-up {before.pen_up_mm:.0f} -> ours {row['ours_2opt']['pen_up']:.0f} "
-              f"({row['ours_2opt']['seconds']:.2f} s; greedy {row['ours_greedy']['pen_up']:.0f} in "
-              f"{row['ours_greedy']['seconds']:.2f} s) vs vpype linesort {ls['pen_up']:.0f} ({ls['seconds']:.2f} s)"
-              + "".join(f"; {k} {v['pen_up']:.0f} ({v['seconds']:.2f} s)" for k, v in row.items()
+              f"({row['ours_2opt']['cpu_seconds']:.2f} s CPU; greedy {row['ours_greedy']['pen_up']:.0f} in "
+              f"{row['ours_greedy']['cpu_seconds']:.2f} s) vs vpype linesort {ls['pen_up']:.0f} "
+              f"({ls['cpu_seconds']:.2f} s CPU)"
+              + "".join(f"; {k} {v['pen_up']:.0f} ({v['cpu_seconds']:.2f} s CPU)" for k, v in row.items()
                         if k.startswith("vpype ") and k != "vpype linesort" and isinstance(v, dict)))
     os.makedirs(os.path.dirname(RESULTS), exist_ok=True)
     from AppelWorkbench.output.atomic import atomic_write
