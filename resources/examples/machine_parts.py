@@ -24,7 +24,7 @@ LIGHTS = {
     "fig10a": [{"direction": (0.5, -0.3, 0.8)}],
     "fig10b": [{"direction": (-0.7, -0.5, 0.5)}],
     "fig11": [{"direction": (0.4, -0.6, 0.7)}],
-    "fig13": [{"direction": (0.3, -0.8, 0.55)}],
+    "fig13": [{"direction": (0.7, 0.6, 0.4)}],     # low from behind: no light reaches the floor inside
     "fig14": [{"direction": (0.05, 0.35, 0.94)}],   # high behind: light through the opening
     "fig12": [{"direction": (0.5, -0.4, 0.75)}],
     "fig15": [{"direction": (0.5, -0.4, 0.75)}, {"direction": (-0.6, -0.2, 0.6), "intensity": 0.4}],
