@@ -82,7 +82,7 @@ def parse_light(text, point=False):
 TOML_KEYS = {"input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
              "spacing", "scale", "method", "output", "name", "lines_json", "symbols_json", "symbol", "contrast",
              "flight", "ftone", "hidden", "tangent_edges", "linear_deflection", "angular_deflection", "png",
-             "force", "skip", "light_rays"}
+             "force", "skip", "light_rays", "preset"}
 
 
 def read_toml(path):
@@ -116,6 +116,16 @@ def job_from_settings(d) -> Job:
         except (TypeError, ValueError):
             raise InputError(f"--{key.replace('_', '-')} must be a number, got {d[key]!r}") from None
 
+    if d.get("preset"):
+        # An accuracy preset (docs/accuracy.md) fills the settings the user did not give.
+        from ..engine.presets import preset
+        p = preset(str(d["preset"]))
+        d = dict(d)
+        d.setdefault("spacing", p["spacing_mm"])
+        if d.get("angular_deflection") is None:
+            d["angular_deflection"] = p["angular"]
+        if not d.get("method") and p.get("method"):
+            d["method"] = p["method"]
     if d.get("perspective") and d.get("ortho"):
         raise InputError("choose one of --ortho and --perspective")
     objects = d.get("object") or ()

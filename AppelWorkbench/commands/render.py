@@ -35,6 +35,8 @@ def add_model_arguments(p):
     g.add_argument("--light-rays", type=int, metavar="N", help="rays of the random light-ray experiment "
                    "(--method light-rays, default 1000)")
     g.add_argument("--spacing", type=float, metavar="MM", help="symbol spacing on the page in mm (default 2)")
+    g.add_argument("--preset", choices=["draft", "normal", "fine", "plotter", "print"],
+                   help="accuracy preset from the accuracy study (docs/accuracy.md); options given win")
     g.add_argument("--scale", type=float, metavar="S", help="page mm per model mm (default: fit an A4 page)")
     g.add_argument("--symbol", choices=list(SYMBOLS), help="halftone symbol (default plus)")
     g.add_argument("--contrast", type=float, metavar="H", help="Appel's contrast factor h (eq. 1a, default 0.8)")
@@ -70,7 +72,7 @@ def settings_from_args(args):
     d = read_toml(args.job) if args.job else {}
     for key in ("input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
                 "method", "spacing", "scale", "symbol", "contrast", "flight", "ftone", "hidden", "tangent_edges",
-                "linear_deflection", "angular_deflection", "output", "name", "lines_json", "symbols_json", "png",
+                "linear_deflection", "angular_deflection", "preset", "output", "name", "lines_json", "symbols_json", "png",
                 "force", "skip", "light_rays", *HPGL_KEYS):
         v = getattr(args, key, None)
         if v is not None:
