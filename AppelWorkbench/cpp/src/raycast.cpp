@@ -82,7 +82,9 @@ inline double Max3(double a, double b, double c) {
 __attribute__((always_inline)) inline bool HitTriangle(const ShearedRay& r, const Point3& p0, const Point3& p1,
                                                        const Point3& p2, double tMax, RayHit* hit) {
   // Translate to the ray origin, permute and shear so the ray runs along +z from (0,0,0) (WBW 2013).
-  const Vector3 A = p0 - r.o, B = p1 - r.o, C = p2 - r.o;
+  const double A[3] = {p0.x - r.o.x, p0.y - r.o.y, p0.z - r.o.z};
+  const double B[3] = {p1.x - r.o.x, p1.y - r.o.y, p1.z - r.o.z};
+  const double C[3] = {p2.x - r.o.x, p2.y - r.o.y, p2.z - r.o.z};
   const double ax = A[r.kx] - r.sx * A[r.kz], ay = A[r.ky] - r.sy * A[r.kz];
   const double bx = B[r.kx] - r.sx * B[r.kz], by = B[r.ky] - r.sy * B[r.kz];
   const double cx = C[r.kx] - r.sx * C[r.kz], cy = C[r.ky] - r.sy * C[r.kz];
@@ -202,41 +204,115 @@ Status RayScene::Build(const double* vertices, size_t nv, const int32_t* triangl
     tris_[k] = TriangleRecord{corners[3 * i], corners[3 * i + 1], corners[3 * i + 2], triFace[i], i};
   }
   triangleCount_ = nt;
+  BuildPairNodes();
   return Status::Ok;
+}
+
+void RayScene::BuildPairNodes() {
+  pairs_.clear();
+  if (bvh_.nodes.empty() || tris_.empty()) return;
+  // Map each interior binary node to one PairNode holding its two children (root: a node whose
+  // child 0 is the whole tree, so a one-leaf tree works the same way).
+  const std::vector<BvhNode>& bin = bvh_.nodes;
+  auto setChild = [&](PairNode& p, int k, int32_t b, int32_t pairIndex) {
+    for (int a = 0; a < 3; ++a) {
+      p.lo[a][k] = bin[b].bounds[a];
+      p.hi[a][k] = bin[b].bounds[3 + a];
+    }
+    p.count[k] = bin[b].count;
+    p.child[k] = bin[b].count > 0 ? bin[b].first : pairIndex;
+  };
+  auto emptyChild = [](PairNode& p, int k) {
+    for (int a = 0; a < 3; ++a) { p.lo[a][k] = kInf; p.hi[a][k] = -kInf; }
+    p.child[k] = -1;
+    p.count[k] = -1;
+  };
+  pairs_.reserve(bin.size() / 2 + 2);
+  pairs_.push_back(PairNode{});
+  emptyChild(pairs_[0], 1);
+  struct Item { int32_t bin, pair; };  // binary interior node -> its PairNode
+  std::vector<Item> todo;
+  if (bin[0].count > 0) {
+    setChild(pairs_[0], 0, 0, -1);
+    return;
+  }
+  pairs_.push_back(PairNode{});
+  setChild(pairs_[0], 0, 0, 1);
+  todo.push_back({0, 1});
+  while (!todo.empty()) {
+    const Item it = todo.back();
+    todo.pop_back();
+    for (int k = 0; k < 2; ++k) {
+      const int32_t c = bin[it.bin].first + k;
+      int32_t pairIndex = -1;
+      if (bin[c].count == 0) {
+        pairIndex = static_cast<int32_t>(pairs_.size());
+        pairs_.push_back(PairNode{});
+        todo.push_back({c, pairIndex});
+      }
+      setChild(pairs_[it.pair], k, c, pairIndex);
+    }
+  }
 }
 
 template <typename Visitor>
 void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) const {
-  if (tris_.empty()) return;
-  struct Entry { int32_t node; double tNear; };
+  if (pairs_.empty()) return;
+  typedef double v2d __attribute__((vector_size(16)));
+  constexpr double kGrow = 1 + 2 * Gamma(3);  // Ize 2013: robust slab test in floating point
+  const v2d ox = {ray.o.x, ray.o.x}, oy = {ray.o.y, ray.o.y}, oz = {ray.o.z, ray.o.z};
+  const v2d ix = {ray.invD.x, ray.invD.x}, iy = {ray.invD.y, ray.invD.y}, iz = {ray.invD.z, ray.invD.z};
+  const v2d ixf = ix * kGrow, iyf = iy * kGrow, izf = iz * kGrow;
+  const v2d zero = {0.0, 0.0};
+  struct Entry { int32_t child, count; double tNear; };
   Entry stack[kMaxStack];
   int sp = 0;
-  double tRoot;
-  if (!BoxHit(bvh_.nodes[0], ray, tMax, &tRoot)) return;
   int32_t idx = 0;
-  const BvhNode* nodes = bvh_.nodes.data();
+  const PairNode* nodes = pairs_.data();
   for (;;) {
-    const BvhNode& node = nodes[idx];
-    if (node.count > 0) {
-      for (int32_t k = node.first; k < node.first + node.count; ++k)
-        if (visit(tris_[k], tMax)) return;
-    } else {
-      double t0, t1;
-      const bool h0 = BoxHit(nodes[node.first], ray, tMax, &t0);
-      const bool h1 = BoxHit(nodes[node.first + 1], ray, tMax, &t1);
-      if (h0 && h1) {
-        if (t0 <= t1) { stack[sp++] = {node.first + 1, t1}; idx = node.first; }
-        else { stack[sp++] = {node.first, t0}; idx = node.first + 1; }
-        continue;
+    const PairNode& n = nodes[idx];
+    // Both children's slabs at once. NaN (origin on the slab plane of a zero direction component)
+    // leaves the interval unchanged: max/min below return their second operand on NaN.
+    const v2d* lo = reinterpret_cast<const v2d*>(n.lo);
+    const v2d* hi = reinterpret_cast<const v2d*>(n.hi);
+    const v2d txn = ((ray.negX ? hi[0] : lo[0]) - ox) * ix, txf = ((ray.negX ? lo[0] : hi[0]) - ox) * ixf;
+    const v2d tyn = ((ray.negY ? hi[1] : lo[1]) - oy) * iy, tyf = ((ray.negY ? lo[1] : hi[1]) - oy) * iyf;
+    const v2d tzn = ((ray.negZ ? hi[2] : lo[2]) - oz) * iz, tzf = ((ray.negZ ? lo[2] : hi[2]) - oz) * izf;
+    const v2d tm = {tMax, tMax};
+    v2d tn = txn > zero ? txn : zero;
+    tn = tyn > tn ? tyn : tn;
+    tn = tzn > tn ? tzn : tn;
+    v2d tf = txf < tm ? txf : tm;
+    tf = tyf < tf ? tyf : tf;
+    tf = tzf < tf ? tzf : tf;
+    const bool h0 = tn[0] <= tf[0] && n.count[0] >= 0;
+    const bool h1 = tn[1] <= tf[1] && n.count[1] >= 0;
+    int32_t next = -1;
+    if (h0 || h1) {
+      // Visit the nearer child first; leaves are tested at once, the farther interior child waits.
+      int first = (h0 && h1) ? (tn[1] < tn[0] ? 1 : 0) : (h0 ? 0 : 1);
+      const int order[2] = {first, 1 - first};
+      const bool hit[2] = {h0, h1};
+      for (int j = 0; j < 2; ++j) {
+        const int k = order[j];
+        if (!hit[k]) continue;
+        if (n.count[k] > 0) {
+          if (tn[k] > tMax) continue;
+          for (int32_t q = n.child[k]; q < n.child[k] + n.count[k]; ++q)
+            if (visit(tris_[q], tMax)) return;
+        } else if (next < 0) {
+          next = n.child[k];
+        } else {
+          stack[sp++] = {n.child[k], 0, tn[k]};
+        }
       }
-      if (h0) { idx = node.first; continue; }
-      if (h1) { idx = node.first + 1; continue; }
     }
+    if (next >= 0) { idx = next; continue; }
     // Pop the next node that may still hold a hit closer than tMax.
     for (;;) {
       if (sp == 0) return;
       const Entry e = stack[--sp];
-      if (e.tNear <= tMax) { idx = e.node; break; }
+      if (e.tNear <= tMax) { idx = e.child; break; }
     }
   }
 }

@@ -10,9 +10,9 @@ namespace appel {
 /// Axis-aligned box. Built from exact vertex coordinates (min/max round nothing), so it is conservative.
 struct Bounds3 {
   Point3 lo{1e308, 1e308, 1e308}, hi{-1e308, -1e308, -1e308};
-  void Grow(const Point3& p) {
-    lo = {std::fmin(lo.x, p.x), std::fmin(lo.y, p.y), std::fmin(lo.z, p.z)};
-    hi = {std::fmax(hi.x, p.x), std::fmax(hi.y, p.y), std::fmax(hi.z, p.z)};
+  void Grow(const Point3& p) {  // plain compares (std::fmin is a libm call without -ffast-math)
+    lo = {p.x < lo.x ? p.x : lo.x, p.y < lo.y ? p.y : lo.y, p.z < lo.z ? p.z : lo.z};
+    hi = {p.x > hi.x ? p.x : hi.x, p.y > hi.y ? p.y : hi.y, p.z > hi.z ? p.z : hi.z};
   }
   void Grow(const Bounds3& b) { Grow(b.lo); Grow(b.hi); }
   bool Empty() const { return lo.x > hi.x; }

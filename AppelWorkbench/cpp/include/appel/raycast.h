@@ -16,6 +16,16 @@ struct TriangleRecord {
   int32_t face, tri;
 };
 
+/// Traversal node: the boxes of both children side by side (structure of arrays), so one pass of
+/// 2-wide double arithmetic (SSE2, baseline x86-64) tests both. count[k] > 0: child k is a leaf of
+/// count[k] triangles from slot child[k]; count[k] == 0: child k is node child[k]; -1: no child.
+struct alignas(64) PairNode {
+  double lo[3][2];
+  double hi[3][2];
+  int32_t child[2];
+  int32_t count[2];
+};
+
 /// A first hit: triangle and face ids (-1 = miss), parameter t along the ray (d not normalised),
 /// barycentrics of the hit point.
 struct RayHit {
@@ -84,10 +94,12 @@ class RayScene {
   int32_t FaceCount() const { return static_cast<int32_t>(faceNormal_.size()); }
 
  private:
+  void BuildPairNodes();
   template <typename Visitor>
   void Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) const;
 
   Bvh bvh_;
+  std::vector<PairNode> pairs_;
   std::vector<TriangleRecord> tris_;   // leaf order
   std::vector<Vector3> faceNormal_;
   size_t triangleCount_ = 0;
