@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .drawing import LAYER_OUTLINE, LAYER_SHADOW
+from .drawing import LAYER_HIDDEN, LAYER_OUTLINE, LAYER_SHADOW
 from .halftone import roster
 from .raycast import RayScene
 from .raylines import front_facing_edges, visible_edge_segments
@@ -61,6 +61,8 @@ def outline_lines(ctx, rays: RayScene):
         layers = visible_lines(scene, camera)
         seg = layers.get(LAYER_OUTLINE)
         ctx.lines[LAYER_OUTLINE] = np.zeros((0, 4)) if seg is None else np.asarray(seg, float).reshape(-1, 4)
+        if st.hidden_lines and ctx.effect_on("hidden_layer"):
+            ctx.lines.update({k: v for k, v in layers.items() if k.startswith(LAYER_HIDDEN)})
         ctx.notes.append("outline: exact hidden lines (QI)")
         return
     ids = scene.drawn_edges(tangent=st.tangent_edges)
@@ -75,6 +77,11 @@ def outline_lines(ctx, rays: RayScene):
     seg, eid = visible_edge_segments(scene, camera, rays, ids, step)
     ctx.lines[LAYER_OUTLINE] = seg
     ctx.line_attrs[LAYER_OUTLINE] = {"edge": eid}
+    if st.hidden_lines and ctx.effect_on("hidden_lines") and ctx.effect_on("hidden_layer"):
+        # Eye rays tell hidden from visible, not how deep (QI 1 and deeper share one layer here).
+        seg_h, eid_h = visible_edge_segments(scene, camera, rays, ids, step, hidden=True)
+        ctx.lines[LAYER_HIDDEN] = seg_h
+        ctx.line_attrs[LAYER_HIDDEN] = {"edge": eid_h}
     ctx.notes.append(f"outline: visible material lines from eye rays, sampled every {step:.4g} model mm")
 
 

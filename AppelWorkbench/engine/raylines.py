@@ -23,8 +23,9 @@ def front_facing_edges(scene, camera, edge_ids):
     return np.asarray(keep, dtype=np.int64)
 
 
-def visible_edge_segments(scene, camera, rays, edge_ids, sample_step):
-    """(segments (M,4) in the picture frame, edge id (M,)) of the visible parts of the edges.
+def visible_edge_segments(scene, camera, rays, edge_ids, sample_step, hidden=False):
+    """(segments (M,4) in the picture frame, edge id (M,)) of the visible parts of the edges
+    (with hidden=True: of the hidden parts instead).
 
     Each edge is cut into pieces no longer than sample_step on the picture plane; the midpoint of each
     piece casts a ray to the eye, excluding the edge's own faces; runs of visible pieces are drawn.
@@ -52,9 +53,9 @@ def visible_edge_segments(scene, camera, rays, edge_ids, sample_step):
     f0 = scene.edge_faces[fs]
     f1 = np.where(count >= 2, scene.edge_faces[np.minimum(fs + 1, len(scene.edge_faces) - 1)], -1)
     ex = np.stack([f0, f1], axis=1).astype(np.int32)[owner]
-    hidden = rays.hidden_from_eye(camera, pts, ex)
+    blocked = rays.hidden_from_eye(camera, pts, ex)
     out, ids = [], []
-    vis = ~hidden
+    vis = blocked if hidden else ~blocked
     for j in range(len(edge_ids)):
         m = vis[start[j]:start[j] + pieces[j]]
         if not m.any():

@@ -164,7 +164,9 @@ def test_eye_ray_hits_project_back_to_their_spots_in_perspective_and_orthographi
 def test_unit_cube_from_111_draws_exactly_its_9_visible_edges_in_full():
     scene = primitives.box()
     cam = Camera.orthographic((1, 1, 1))
-    r = _render(scene, cam, [Light(direction=(0.3, 0.4, 1))], 0.02)
+    # Forced on: the eye-ray outline (the planner would prove back-face culling exact for one box).
+    r = _render(scene, cam, [Light(direction=(0.3, 0.4, 1))], 0.02, force=("hidden_lines",))
+    assert any("from eye rays" in n for n in r.notes)
     edges = r.line_attrs["outline"]["edge"]
     assert len(set(edges.tolist())) == 9
     hidden_corner = 0   # the corner at the origin: its three edges are hidden
@@ -196,3 +198,13 @@ def test_symbols_json_lists_every_spot_with_h_face_and_lit_per_light():
     x, y, h, f, lit = js["sites"][0]
     assert len(lit) == 2 and isinstance(f, int)
     assert any(site[3] >= 0 and site[2] > 0 for site in js["sites"])
+
+
+def test_hidden_parts_of_edges_go_to_the_hidden_layer_when_asked():
+    scene = primitives.box()
+    cam = Camera.orthographic((1, 1, 1))
+    st = RenderSettings(method="points", scale=1.0, spacing_mm=0.02, shadow_outlines=None, hidden_lines=True,
+                        force=("hidden_lines", "hidden_layer"))
+    r = render(scene, cam, [Light(direction=(0.3, 0.4, 1))], st)
+    hidden = set(r.line_attrs["hidden"]["edge"].tolist())
+    assert hidden == {e for e in range(scene.n_edges) if 0 in scene.edges[e]}

@@ -16,14 +16,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMaxStack = 256;
 constexpr double kSplitFraction = 32;  // references no longer than 1/32 of the scene diagonal
 
-// Exact sign of an edge function value v = p*q - r*s computed as fl(fl(p*q) - fl(r*s)).
-inline int EdgeSign(double v, double pq, double rs, double p, double q, double r, double s) {
-  const double bound = Gamma(3) * (std::fabs(pq) + std::fabs(rs));
-  if (v > bound) return 1;
-  if (v < -bound) return -1;
-  return SignOfDifferenceOfProducts(p, q, r, s);
-}
-
 // Tie-break for a zero edge function: the ray is perturbed symbolically by (eps, eps^2) in the sheared
 // plane; the triangle owns the edge F->T when the perturbed ray passes on its interior side. The two
 // triangles sharing an edge traverse it in opposite directions, so exactly one owns it; around a
@@ -82,26 +74,31 @@ inline double Max3(double a, double b, double c) {
 __attribute__((always_inline)) inline bool HitTriangle(const ShearedRay& r, const Point3& p0, const Point3& p1,
                                                        const Point3& p2, double tMax, RayHit* hit) {
   // Translate to the ray origin, permute and shear so the ray runs along +z from (0,0,0) (WBW 2013).
-  const double A[3] = {p0.x - r.o.x, p0.y - r.o.y, p0.z - r.o.z};
   const double B[3] = {p1.x - r.o.x, p1.y - r.o.y, p1.z - r.o.z};
   const double C[3] = {p2.x - r.o.x, p2.y - r.o.y, p2.z - r.o.z};
-  const double ax = A[r.kx] - r.sx * A[r.kz], ay = A[r.ky] - r.sy * A[r.kz];
   const double bx = B[r.kx] - r.sx * B[r.kz], by = B[r.ky] - r.sy * B[r.kz];
   const double cx = C[r.kx] - r.sx * C[r.kz], cy = C[r.ky] - r.sy * C[r.kz];
-  // 2D edge functions; their signs decide, exactly.
-  const double u1 = cx * by, u2 = cy * bx, v1 = ax * cy, v2 = ay * cx, w1 = bx * ay, w2 = by * ax;
-  double U = u1 - u2, V = v1 - v2, W = w1 - w2;
-  int sU = (U > 0) - (U < 0), sV = (V > 0) - (V < 0), sW = (W > 0) - (W < 0);
-  if ((sU < 0 || sV < 0 || sW < 0) && (sU > 0 || sV > 0 || sW > 0)) {
-    // Reject early only when the mixed signs are certain.
-    const double gu = Gamma(3) * (std::fabs(u1) + std::fabs(u2)), gv = Gamma(3) * (std::fabs(v1) + std::fabs(v2)),
-                 gw = Gamma(3) * (std::fabs(w1) + std::fabs(w2));
-    const bool certain = std::fabs(U) > gu && std::fabs(V) > gv && std::fabs(W) > gw;
-    if (certain) return false;
-  }
-  sU = EdgeSign(U, u1, u2, cx, by, cy, bx);
-  sV = EdgeSign(V, v1, v2, ax, cy, ay, cx);
-  sW = EdgeSign(W, w1, w2, bx, ay, by, ax);
+  // 2D edge functions; their signs decide, exactly: a sign is certain when the value exceeds its
+  // rounding-error bound, otherwise exact arithmetic decides. Reject as soon as two certain signs differ.
+  const double u1 = cx * by, u2 = cy * bx;
+  double U = u1 - u2;
+  const double gu = Gamma(3) * (std::fabs(u1) + std::fabs(u2));
+  const int cu = U > gu ? 1 : (U < -gu ? -1 : 0);
+  const double A[3] = {p0.x - r.o.x, p0.y - r.o.y, p0.z - r.o.z};
+  const double ax = A[r.kx] - r.sx * A[r.kz], ay = A[r.ky] - r.sy * A[r.kz];
+  const double v1 = ax * cy, v2 = ay * cx;
+  double V = v1 - v2;
+  const double gv = Gamma(3) * (std::fabs(v1) + std::fabs(v2));
+  const int cv = V > gv ? 1 : (V < -gv ? -1 : 0);
+  if (cu * cv < 0) return false;
+  const double w1 = bx * ay, w2 = by * ax;
+  double W = w1 - w2;
+  const double gw = Gamma(3) * (std::fabs(w1) + std::fabs(w2));
+  const int cw = W > gw ? 1 : (W < -gw ? -1 : 0);
+  if (cw * cu < 0 || cw * cv < 0) return false;
+  const int sU = cu ? cu : SignOfDifferenceOfProducts(cx, by, cy, bx);
+  const int sV = cv ? cv : SignOfDifferenceOfProducts(ax, cy, ay, cx);
+  const int sW = cw ? cw : SignOfDifferenceOfProducts(bx, ay, by, ax);
   if ((sU < 0 || sV < 0 || sW < 0) && (sU > 0 || sV > 0 || sW > 0)) return false;
   const int s = sU != 0 ? sU : (sV != 0 ? sV : sW);
   if (s == 0) return false;  // the triangle is seen edge-on
