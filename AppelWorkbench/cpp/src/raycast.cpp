@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstddef>
 #include <cmath>
 #include <limits>
 
@@ -261,6 +262,11 @@ void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) co
   const v2d ix = {ray.invD.x, ray.invD.x}, iy = {ray.invD.y, ray.invD.y}, iz = {ray.invD.z, ray.invD.z};
   const v2d ixf = ix * kGrow, iyf = iy * kGrow, izf = iz * kGrow;
   const v2d zero = {0.0, 0.0};
+  // Per ray, the byte offsets of the near and far slab planes of each axis inside a PairNode.
+  const size_t loOff = offsetof(PairNode, lo), hiOff = offsetof(PairNode, hi), axisBytes = sizeof(v2d);
+  const size_t nx = (ray.negX ? hiOff : loOff), fx = (ray.negX ? loOff : hiOff);
+  const size_t ny = (ray.negY ? hiOff : loOff) + axisBytes, fy = (ray.negY ? loOff : hiOff) + axisBytes;
+  const size_t nz = (ray.negZ ? hiOff : loOff) + 2 * axisBytes, fz = (ray.negZ ? loOff : hiOff) + 2 * axisBytes;
   struct Entry { int32_t child, count; double tNear; };
   Entry stack[kMaxStack];
   int sp = 0;
@@ -270,11 +276,11 @@ void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) co
     const PairNode& n = nodes[idx];
     // Both children's slabs at once. NaN (origin on the slab plane of a zero direction component)
     // leaves the interval unchanged: max/min below return their second operand on NaN.
-    const v2d* lo = reinterpret_cast<const v2d*>(n.lo);
-    const v2d* hi = reinterpret_cast<const v2d*>(n.hi);
-    const v2d txn = ((ray.negX ? hi[0] : lo[0]) - ox) * ix, txf = ((ray.negX ? lo[0] : hi[0]) - ox) * ixf;
-    const v2d tyn = ((ray.negY ? hi[1] : lo[1]) - oy) * iy, tyf = ((ray.negY ? lo[1] : hi[1]) - oy) * iyf;
-    const v2d tzn = ((ray.negZ ? hi[2] : lo[2]) - oz) * iz, tzf = ((ray.negZ ? lo[2] : hi[2]) - oz) * izf;
+    const char* base = reinterpret_cast<const char*>(&n);
+    auto plane = [base](size_t off) { return *reinterpret_cast<const v2d*>(base + off); };
+    const v2d txn = (plane(nx) - ox) * ix, txf = (plane(fx) - ox) * ixf;
+    const v2d tyn = (plane(ny) - oy) * iy, tyf = (plane(fy) - oy) * iyf;
+    const v2d tzn = (plane(nz) - oz) * iz, tzf = (plane(fz) - oz) * izf;
     const v2d tm = {tMax, tMax};
     v2d tn = txn > zero ? txn : zero;
     tn = tyn > tn ? tyn : tn;
@@ -282,34 +288,32 @@ void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) co
     v2d tf = txf < tm ? txf : tm;
     tf = tyf < tf ? tyf : tf;
     tf = tzf < tf ? tzf : tf;
-    const bool h0 = tn[0] <= tf[0] && n.count[0] >= 0;
-    const bool h1 = tn[1] <= tf[1] && n.count[1] >= 0;
-    int32_t next = -1;
-    if (h0 || h1) {
-      // Visit the nearer child first; leaves are tested at once, the farther interior child waits.
-      int first = (h0 && h1) ? (tn[1] < tn[0] ? 1 : 0) : (h0 ? 0 : 1);
-      const int order[2] = {first, 1 - first};
-      const bool hit[2] = {h0, h1};
-      for (int j = 0; j < 2; ++j) {
-        const int k = order[j];
-        if (!hit[k]) continue;
-        if (n.count[k] > 0) {
-          if (tn[k] > tMax) continue;
-          for (int32_t q = n.child[k]; q < n.child[k] + n.count[k]; ++q)
-            if (visit(tris_[q], tMax)) return;
-        } else if (next < 0) {
-          next = n.child[k];
-        } else {
-          stack[sp++] = {n.child[k], 0, tn[k]};
-        }
-      }
+    // An absent child has an inverted box (lo = +inf, hi = -inf): it is never hit.
+    const bool h0 = tn[0] <= tf[0], h1 = tn[1] <= tf[1];
+    int32_t child, count;
+    if (h0 && h1) {
+      // Nearer child next, the farther one waits on the stack.
+      const int nearK = tn[1] < tn[0];
+      stack[sp++] = {n.child[1 - nearK], n.count[1 - nearK], tn[1 - nearK]};
+      child = n.child[nearK];
+      count = n.count[nearK];
+    } else if (h0 || h1) {
+      child = n.child[h1];
+      count = n.count[h1];
+    } else {
+      goto pop;
     }
-    if (next >= 0) { idx = next; continue; }
-    // Pop the next node that may still hold a hit closer than tMax.
     for (;;) {
-      if (sp == 0) return;
-      const Entry e = stack[--sp];
-      if (e.tNear <= tMax) { idx = e.child; break; }
+      if (count == 0) { idx = child; break; }
+      // A leaf: test its triangles, then take the next waiting child.
+      for (int32_t q = child; q < child + count; ++q)
+        if (visit(tris_[q], tMax)) return;
+    pop:
+      for (;;) {
+        if (sp == 0) return;
+        const Entry e = stack[--sp];
+        if (e.tNear <= tMax) { child = e.child; count = e.count; break; }
+      }
     }
   }
 }
