@@ -67,5 +67,8 @@ def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artif
     assert xs.min() < 0.1 * view.shape[1] and xs.max() > 0.9 * view.shape[1]
     assert ys.min() < 0.15 * view.shape[0] and ys.max() > 0.85 * view.shape[0]
     # File > Export HPGL: written when output/hpgl.py is installed, else one plain message.
+    if res["plot"] is not None:                                # Send to plotter, emulated on a pty
+        assert res["plot"]["error"] is None and res["plot"]["segments"] >= res["plot"]["want"] > 8 \
+            and res["plot"]["message"], res["plot"]
     if not res["hpgl_written"]:
         assert any("not available yet" in m for m in res["messages"]), res["messages"]

@@ -92,6 +92,28 @@ try:
     importlib.import_module(FreeCAD.getExportType("hpgl")[0]).export([sv], P["hpgl"])
     out["hpgl_written"] = os.path.exists(P["hpgl"])
     out["messages"] = messages.open_messages()
+    # Send to plotter through the command, to an emulated plotter on a real pty (port from preferences).
+    try:
+        from AppelWorkbench.output.emulator import PlotterEmulator
+        from AppelWorkbench.output.devices import load_device
+    except ImportError:
+        out["plot"] = None
+    else:
+        dev = load_device("hp7475a")
+        emu = PlotterEmulator(1024, dev.handshake, dev.units_per_mm, pen_down_mm_s=4000.0)
+        app_prefs.params().SetString("PlotterDevice", "hp7475a")
+        app_prefs.params().SetString("PlotterPort", emu.start())
+        app_prefs.params().SetInt("PlotterBaud", 115200)
+        small = features.make_shaded_view([box], method="wireframe", scale=1.0, name="PlotMe")
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(small)
+        FreeCADGui.runCommand("Appel_SendToPlotter")
+        emu.stop()
+        want = sum(len(p) - 1 for L in small.Proxy.result.drawing.layers.values() for p in L.polylines)
+        features.remove_shaded_view(small)
+        out["plot"] = {"segments": len(emu.segments), "error": emu.error,
+                       "want": want,
+                       "message": [m for m in messages.open_messages() if "plotted" in m]}
     # Set light from view: look from the front; the first light now falls along that view.
     view.viewFront()
     FreeCADGui.updateGui()
