@@ -46,6 +46,9 @@ def files(tmp_path_factory):
     cut.Base, cut.Tool = box, cyl
     doc.recompute()
     doc.saveAs(str(d / "cut.FCStd"))
+    for o in doc.Objects:
+        o.Visibility = False
+    doc.saveAs(str(d / "hidden.FCStd"))
     FreeCAD.closeDocument(doc.Name)
     (d / "empty.step").write_text("")
     (d / "nan.stp").write_text("NaN NaN NaN\n" * 50)
@@ -109,6 +112,12 @@ def test_fcstd_takes_visible_objects_or_the_named_ones(files):
     assert [o.name for o in only.objects] == ["HiddenThing"]
     with pytest.raises(InputError, match="no object named 'Nope'"):
         load_input(d / "doc.FCStd", objects=["Nope"])
+
+
+def test_fcstd_with_nothing_visible_says_what_to_do(files):
+    d, _ = files
+    with pytest.raises(InputError, match="no visible solids or surfaces; show some objects or name them"):
+        load_input(d / "hidden.FCStd")
 
 
 def test_fcstd_draws_a_boolean_not_its_inputs(files):
