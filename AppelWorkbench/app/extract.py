@@ -70,9 +70,11 @@ def extract_shapes(items, tessellation: Tessellation = Tessellation()) -> Scene:
         _extract_one(acc, it, linear, tess)
     if not acc.faces:
         raise InputError("the selected objects have no faces to draw; select solids, shells or faces")
-    return Scene.from_polygons(np.concatenate(acc.vertices), acc.faces, acc.face_object, acc.face_patch,
-                               acc.objects, triangles=np.concatenate(acc.triangles),
-                               tri_face=np.asarray(acc.tri_face, np.int32), tangent_pairs=acc.tangent)
+    scene = Scene.from_polygons(np.concatenate(acc.vertices), acc.faces, acc.face_object, acc.face_patch,
+                                acc.objects, triangles=np.concatenate(acc.triangles),
+                                tri_face=np.asarray(acc.tri_face, np.int32), tangent_pairs=acc.tangent)
+    scene.warnings[:0] = acc.warnings
+    return scene
 
 
 class _Accumulator:
@@ -80,6 +82,7 @@ class _Accumulator:
         self.vertices, self.faces, self.face_object, self.face_patch = [], [], [], []
         self.triangles, self.tri_face, self.objects, self.tangent = [], [], [], []
         self.n_vertices = 0
+        self.warnings = []
 
 
 def _extract_one(acc, item, linear, tess):
@@ -139,9 +142,10 @@ def _extract_one(acc, item, linear, tess):
         for i in face_ids:
             tris = face_tris[i]
             if len(tris) == 0:
+                acc.warnings.append(f"{item.name} Face{i + 1} could not be meshed and is left out")
                 continue
-            if planar[i]:
-                loops = _boundary_loops(tris, verts)
+            loops = _boundary_loops(tris, verts) if planar[i] else None
+            if loops:
                 f = len(acc.faces)
                 acc.faces.append([[base + v for v in loop] for loop in loops])
                 acc.tri_face.extend([f] * len(tris))
@@ -230,7 +234,8 @@ def _orient_like_brep(face, tris, verts):
 
 def _boundary_loops(tris, verts):
     """Outer loop then holes of a planar face from its triangles' directed edges used once; the outer
-    loop is the one of largest |signed area| along the triangles' normal (it comes out positive)."""
+    loop is the one of largest |signed area| along the triangles' normal (it comes out positive).
+    None if the boundary does not close (a broken mesh): then the face stays triangles."""
     e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
     fwd = {(int(a), int(b)) for a, b in e}
     nxt = defaultdict(list)
@@ -250,7 +255,7 @@ def _boundary_loops(tris, verts):
             loop.append(v)
             u = v
             if u not in nxt:
-                raise InternalError("a planar face's mesh boundary does not close")
+                return None     # a broken boundary: the caller keeps the face's triangles instead
         loops.append(loop)
     p = verts
     area_vec = np.cross(p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]]).sum(axis=0)
