@@ -4,7 +4,6 @@ and the same job through freecadcmd giving the same lines."""
 import json
 import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
