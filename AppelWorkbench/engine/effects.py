@@ -206,6 +206,9 @@ def need_hidden_layer(f: SceneFacts, _):
         return Verdict(False, f"the {f.method} method draws no hidden-line layer", applicable=False)
     if not f.settings.hidden_lines:
         return Verdict(False, "not requested (hidden lines are drawn only when asked)", applicable=False)
+    if f.nothing_hidden_from_eye:
+        return Verdict(False, "every object is a flat sheet and none overlaps another as seen from the eye, "
+                              "so no line is hidden")
     return Verdict(True, "requested: hidden lines drawn dashed (QI 1) and finer (QI >= 2)")
 
 

@@ -213,6 +213,13 @@ class SceneFacts:
     def eye_grazed(self):
         return self.grazed(self.eye, zero_ok=False)
 
+    @cached_property
+    def nothing_hidden_from_eye(self):
+        """No line can be hidden: every object an exactly flat sheet, none overlapping another from the eye."""
+        sheets = all(o.kind == KIND_SHEET and lvl is not None
+                     for o, (lvl, _) in zip(self.scene.objects, self.self_free))
+        return bool(sheets and self.eye_pairs == [] and not self.eye_grazed)
+
     def light_view(self, i):
         return Viewpoint.of_light(self.lights[i])
 

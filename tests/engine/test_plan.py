@@ -106,6 +106,7 @@ EXPECTED = {
     "no_light_influence": {"tone": False, "surface_tones": True, "cast_shadows": False},
     "dense_box_on_plate": {"shadow_outlines": False, "cast_shadows": True},
     "box_on_plate_hidden": {"hidden_layer": True},
+    "plate_alone_hidden": {"hidden_layer": False, "hidden_lines": False},
 }
 
 
