@@ -52,9 +52,11 @@ def bench_cases(quick):
 
 
 def timed_render(scene, cam, lights, st):
-    t0 = time.perf_counter()
+    """(wall s, CPU s of this process (all its threads), result). CPU time is less disturbed by the
+    other jobs sharing this machine's 2 cores, so the savings are quoted on it."""
+    c0, t0 = time.process_time(), time.perf_counter()
     r = render(scene, cam, lights, st)
-    return time.perf_counter() - t0, r
+    return time.perf_counter() - t0, time.process_time() - c0, r
 
 
 def main(argv=None):
@@ -71,21 +73,24 @@ def main(argv=None):
             forced = st.__class__(**{**st.__dict__, "force": EFFECT_NAMES})
             plan = plan_effects(scene, cam, lights, st)
             timed_render(scene, cam, lights, st)            # warm: BVH and caches built once per scene
-            t_plan, t_all, m_plan, m_all = [], [], [], []
+            t_plan, t_all, m_plan, m_all, c_plan, c_all = [], [], [], [], [], []
             for _ in range(repeat):                          # alternate, so drift hits both alike
-                t, r_plan = timed_render(scene, cam, lights, st)
+                t, c, r_plan = timed_render(scene, cam, lights, st)
                 t_plan.append(t)
+                c_plan.append(c)
                 m_plan.append(r_plan.timings.get("method_total", 0.0))
-                t, r_all = timed_render(scene, cam, lights, forced)
+                t, c, r_all = timed_render(scene, cam, lights, forced)
                 t_all.append(t)
+                c_all.append(c)
                 m_all.append(r_all.timings.get("method_total", 0.0))
-            a, b = min(t_plan), min(t_all)
+            a, b = min(c_plan), min(c_all)
             sites = r_all.sites
             n_hit = int(np.sum(np.asarray(sites["face"]) >= 0)) if sites is not None else 0
             row = {
                 "scene": name, "method": method, "triangles": int(len(scene.triangles)),
                 "spacing_mm": st.spacing_mm, "lights": len(lights),
-                "with_plan_s": round(a, 5), "all_forced_s": round(b, 5),
+                "with_plan_s": round(a, 5), "all_forced_s": round(b, 5),      # CPU seconds, best of N
+                "wall_with_plan_s": round(min(t_plan), 5), "wall_all_forced_s": round(min(t_all), 5),
                 "saving_s": round(b - a, 5), "saving_pct": round(100.0 * (b - a) / b, 1) if b > 0 else 0.0,
                 "speedup": round(b / a, 3) if a > 0 else None,
                 "method_with_plan_s": round(min(m_plan), 5), "method_all_forced_s": round(min(m_all), 5),
@@ -102,7 +107,7 @@ def main(argv=None):
             print(f"{name:26s} {method:15s} plan {a:8.4f} s  all on {b:8.4f} s  saving {row['saving_pct']:5.1f}%  "
                   f"method x{row['method_speedup']} (planner {plan.time_s * 1e3:.1f} ms; model {row['model_all_forced_s']:.4f} s) "
                   f"skipped {','.join(row['skipped']) or '-'}")
-    ratios = {m: [r["all_forced_s"] / r["model_all_forced_s"] for r in rows
+    ratios = {m: [r["wall_all_forced_s"] / r["model_all_forced_s"] for r in rows
                   if r["method"] == m and r["model_all_forced_s"] > 0] for m in methods}
     out = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "node": platform.node()},
@@ -117,7 +122,21 @@ def main(argv=None):
     from AppelWorkbench.output.atomic import atomic_write
     atomic_write(os.path.join(RESULTS, "plan.json"), json.dumps(out, indent=1), "w")
     print("measured/model (median):", out["calibration"]["measured_over_model_median"])
+    atomic_write(os.path.join(RESULTS, "plan.md"), markdown_table(rows), "w")
     return 0
+
+
+def markdown_table(rows):
+    """The table quoted in docs/performance.md ("Effect planner")."""
+    out = ["| scene | method | CPU with plan (s) | CPU all forced on (s) | saving | wall: plan / all on (s) | "
+           "method stage: all on / plan | planner (ms) | skipped by the plan |",
+           "|---|---|---:|---:|---:|---:|---:|---:|---|"]
+    for r in rows:
+        out.append(f"| {r['scene']} | {r['method']} | {r['with_plan_s']:.3f} | {r['all_forced_s']:.3f} | "
+                   f"{r['saving_pct']:+.0f}% | {r['wall_with_plan_s']:.3f} / {r['wall_all_forced_s']:.3f} | "
+                   f"{r['method_speedup']:.2f}x | {1e3 * r['plan_s']:.0f} | "
+                   f"{', '.join(r['skipped']) or '-'} |")
+    return "\n".join(out) + "\n"
 
 
 if __name__ == "__main__":

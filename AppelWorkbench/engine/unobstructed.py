@@ -177,7 +177,9 @@ def self_hiding_free(scene: Scene, obj: int, closed=None, reflex=None):
     tol = ROUNDING_REL * size
     pos = np.full(len(v), -1)
     pos[verts] = np.arange(len(verts))
-    face_verts = {int(f): pos[np.concatenate(scene.face_loops(f))] for f in faces}
+    # Each face's vertices are one contiguous run of loop_verts.
+    v_start = scene.loop_start[scene.face_loop_start[:-1]]
+    v_end = scene.loop_start[scene.face_loop_start[1:]]
     level = "exact"
     step = max(1, _CHUNK // max(len(verts), 1))
     unsure_rows = []
@@ -187,8 +189,10 @@ def self_hiding_free(scene: Scene, obj: int, closed=None, reflex=None):
         sign, certain, dist = _certain_orient_signs(v, t, verts)
         on_face = np.zeros((k, len(verts)), bool)
         if not sheet:
-            for r, f in enumerate(tf):
-                on_face[r, face_verts[int(f)]] = True
+            lens = (v_end[tf] - v_start[tf]).astype(np.int64)
+            rows = np.repeat(np.arange(k), lens)
+            idx = np.repeat(v_start[tf] - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(lens.sum())
+            on_face[rows, pos[scene.loop_verts[idx]]] = True
         # Exactly planar faces, no vertex in front of any face plane (orient3d < 0 = in front);
         # a sheet: every vertex on the plane of its first triangle. First the float-certain signs.
         bad = (sign != 0) if sheet else ((on_face & (sign != 0)) | (~on_face & (sign < 0)))
@@ -197,7 +201,9 @@ def self_hiding_free(scene: Scene, obj: int, closed=None, reflex=None):
             if np.any(np.abs(dist[bad]) > tol):
                 return None, f"{label} is not a {what}"
             level = "rounding"
-        ti, vi = np.nonzero(~certain)
+        # A triangle's own corners are on its plane: no predicate needed (an exact zero is the slow case).
+        own = (verts[None, :] == t[:, 0:1]) | (verts[None, :] == t[:, 1:2]) | (verts[None, :] == t[:, 2:3])
+        ti, vi = np.nonzero(~certain & ~own)
         unsure_rows.append((s0 + ti, vi, on_face[ti, vi], dist[ti, vi]))
     # Then the exact predicates where the floats could not decide.
     if unsure_rows:
