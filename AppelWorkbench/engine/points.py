@@ -68,9 +68,15 @@ def outline_lines(ctx, rays: RayScene):
     ids = scene.drawn_edges(tangent=st.tangent_edges)
     if not ctx.effect_on("hidden_lines"):
         # The planner proved back-face culling exact (docs/effects.md): no eye ray along the edges.
-        seg, kept = edge_segments(scene, camera, front_facing_edges(scene, camera, ids))
+        front = front_facing_edges(scene, camera, ids)
+        seg, kept = edge_segments(scene, camera, front)
         ctx.lines[LAYER_OUTLINE] = seg
         ctx.line_attrs[LAYER_OUTLINE] = {"edge": kept}
+        if st.hidden_lines and ctx.effect_on("hidden_layer"):
+            # Culling exact: the other edges are hidden, behind exactly one front face (QI 1).
+            seg_h, kept_h = edge_segments(scene, camera, np.setdiff1d(ids, front))
+            ctx.lines[LAYER_HIDDEN] = seg_h
+            ctx.line_attrs[LAYER_HIDDEN] = {"edge": kept_h}
         ctx.notes.append("outline: front-facing material lines (hidden-line removal skipped by the plan)")
         return
     step = ctx.spacing_model / OUTLINE_SAMPLES_PER_SPACING
