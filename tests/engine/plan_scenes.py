@@ -80,6 +80,7 @@ def scenes():
                   RenderSettings(method="points", spacing_mm=4.0, tone=ToneSettings(flight=0.0, ftone=0.0))),
         PlanScene("dense_box_on_plate", P.box_on_plate(), cam, sun,
                   RenderSettings(method="points", spacing_mm=0.35, scale=8.0)),
+        PlanScene("one_box_hidden", P.box(), cam, sun, RenderSettings(method="points", spacing_mm=4.0, hidden_lines=True)),
         PlanScene("plate_alone_hidden", P.combine([(*P.quad_polygons([[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]]),
                                                      SceneObject("Plate", "sheet"))]), cam, sun,
                   RenderSettings(method="points", spacing_mm=4.0, hidden_lines=True)),

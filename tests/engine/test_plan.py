@@ -107,6 +107,7 @@ EXPECTED = {
     "dense_box_on_plate": {"shadow_outlines": False, "cast_shadows": True},
     "box_on_plate_hidden": {"hidden_layer": True},
     "plate_alone_hidden": {"hidden_layer": False, "hidden_lines": False},
+    "one_box_hidden": {"hidden_layer": True, "hidden_lines": False},
 }
 
 
@@ -301,6 +302,7 @@ KEEPS = [
     ("surface_tones", None, "tones_mixed"),
     ("extra_lights", 1, "two_strong_lights"),
     ("hidden_layer", None, "box_on_plate_hidden"),
+    ("hidden_layer", None, "one_box_hidden"),
 ]
 
 
@@ -309,8 +311,6 @@ def _method_draws(effect):
     import importlib.util
     if effect == "shadow_outlines":
         return importlib.util.find_spec("AppelWorkbench.engine.shadows") is not None
-    if effect == "hidden_layer":
-        return importlib.util.find_spec("AppelWorkbench.engine.visibility") is not None
     return True
 
 
