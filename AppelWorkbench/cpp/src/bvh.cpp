@@ -123,15 +123,17 @@ Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf) {
     // Choose the split: the bin boundary with the lowest SAH cost over the three axes.
     double bestCost = 1e308;
     int bestAxis = -1, bestBin = -1;
+    // Fewer bins for small nodes: the bin sweep, not the primitives, dominates there.
+    const int nBins = std::min(kBins, std::max(4, static_cast<int>(count)));
     for (int axis = 0; axis < 3; ++axis) {
       const double extent = cbox.hi[axis] - cbox.lo[axis];
       if (!(extent > 0)) continue;
       std::array<Bounds3, kBins> bins;
       std::array<int32_t, kBins> binCount{};
-      const double scale = kBins / extent;
+      const double scale = nBins / extent;
       for (int32_t i = task.begin; i < task.end; ++i) {
         const int32_t p = bvh.order[i];
-        int b = std::min(kBins - 1, static_cast<int>((centroid[p][axis] - cbox.lo[axis]) * scale));
+        int b = std::min(nBins - 1, static_cast<int>((centroid[p][axis] - cbox.lo[axis]) * scale));
         bins[b].Grow(primBounds[p]);
         ++binCount[b];
       }
@@ -139,7 +141,7 @@ Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf) {
       std::array<int32_t, kBins> leftCount{};
       Bounds3 acc;
       int32_t cnt = 0;
-      for (int b = 0; b < kBins - 1; ++b) {
+      for (int b = 0; b < nBins - 1; ++b) {
         acc.Grow(bins[b]);
         cnt += binCount[b];
         leftArea[b] = acc.HalfArea();
@@ -147,7 +149,7 @@ Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf) {
       }
       acc = Bounds3{};
       cnt = 0;
-      for (int b = kBins - 1; b > 0; --b) {
+      for (int b = nBins - 1; b > 0; --b) {
         acc.Grow(bins[b]);
         cnt += binCount[b];
         if (leftCount[b - 1] == 0 || cnt == 0) continue;
@@ -169,10 +171,10 @@ Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf) {
       // All centroids coincide: split the list in halves to bound leaf size.
       mid = task.begin + count / 2;
     } else {
-      const double scale = kBins / (cbox.hi[bestAxis] - cbox.lo[bestAxis]);
+      const double scale = nBins / (cbox.hi[bestAxis] - cbox.lo[bestAxis]);
       const double lo = cbox.lo[bestAxis];
       auto* it = std::partition(bvh.order.data() + task.begin, bvh.order.data() + task.end, [&](int32_t p) {
-        int b = std::min(kBins - 1, static_cast<int>((centroid[p][bestAxis] - lo) * scale));
+        int b = std::min(nBins - 1, static_cast<int>((centroid[p][bestAxis] - lo) * scale));
         return b < bestBin;
       });
       mid = static_cast<int32_t>(it - bvh.order.data());

@@ -50,7 +50,8 @@ struct PrimRef {
 /// error, so together they always cover the triangle.
 std::vector<PrimRef> SplitTriangles(const std::vector<Point3>& corners, double maxExtent, int maxDepth = 6);
 
-/// Binned SAH build over triangle boxes (prim bounds and centroids given); leaves of at most maxLeaf.
-Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf = 4);
+/// Binned SAH build over triangle boxes; leaves of at most maxLeaf (2 measured best here: fewer
+/// triangle tests outweigh the deeper tree).
+Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf = 2);
 
 }  // namespace appel
