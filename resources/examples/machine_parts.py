@@ -67,56 +67,48 @@ def stepped_block(length=26.0, width=14.0, height=14.0, step=6.0, groove=5.0):
     return body.cut(stepcut).cut(vcut).removeSplitter()
 
 
-def base_plate(length=80.0, width=44.0, thickness=4.0):
-    return Part.makeBox(length, width, thickness, V(-8, -12, -thickness))
+def _document(doc, name, parts):
+    """Add (object name, shape) pairs to doc (a new document named name if None); returns the objects."""
+    doc = doc or FreeCAD.newDocument(name)
+    objs = []
+    for obj_name, shape in parts:
+        obj = doc.addObject("Part::Feature", obj_name)
+        obj.Shape = shape
+        objs.append(obj)
+    doc.recompute()
+    return objs
 
 
-def _add(doc, name, shape):
-    obj = doc.addObject("Part::Feature", name)
-    obj.Shape = shape
-    return obj
+def _placed(shape, offset):
+    shape.translate(V(*offset))
+    return shape
 
 
 def build_bracket(doc=None, **dims):
-    doc = doc or FreeCAD.newDocument("Bracket")
-    objs = [_add(doc, "Bracket", stepped_bracket(**dims))]
-    doc.recompute()
-    return objs
+    """Fig. 10's part."""
+    return _document(doc, "Bracket", [("Bracket", stepped_bracket(**dims))])
 
 
 def build_block(doc=None, **dims):
-    doc = doc or FreeCAD.newDocument("Block")
-    objs = [_add(doc, "Block", block_with_opening(**dims))]
-    doc.recompute()
-    return objs
+    """Figs. 13-14's part."""
+    return _document(doc, "Block", [("Block", block_with_opening(**dims))])
 
 
 def build_stepped(doc=None, **dims):
-    doc = doc or FreeCAD.newDocument("Stepped")
-    objs = [_add(doc, "Stepped", stepped_block(**dims))]
-    doc.recompute()
-    return objs
+    """Fig. 11's part."""
+    return _document(doc, "Stepped", [("Stepped", stepped_block(**dims))])
 
 
 def build_pair(doc=None):
     """The two parts of Figs. 10 and 11 assembled (Fig. 12)."""
-    doc = doc or FreeCAD.newDocument("Pair")
-    stepped = stepped_block()
-    stepped.translate(V(32, 1, 0))
-    objs = [_add(doc, "Bracket", stepped_bracket()), _add(doc, "Stepped", stepped)]
-    doc.recompute()
-    return objs
+    return _document(doc, "Pair", [("Bracket", stepped_bracket()), ("Stepped", _placed(stepped_block(), (32, 1, 0)))])
 
 
 def build_assembly(doc=None):
     """The three machine parts on a base plate (Fig. 15)."""
-    doc = doc or FreeCAD.newDocument("Assembly")
-    stepped = stepped_block()
-    stepped.translate(V(32, 1, 0))
-    block = block_with_opening()
-    block.translate(V(8, 24, 0))
-    base = Part.makeBox(80, 60, 4, V(-8, -12, -4))
-    objs = [_add(doc, "Base", base), _add(doc, "Bracket", stepped_bracket()), _add(doc, "Stepped", stepped),
-            _add(doc, "Block", block)]
-    doc.recompute()
-    return objs
+    return _document(doc, "Assembly", [
+        ("Base", Part.makeBox(80, 60, 4, V(-8, -12, -4))),
+        ("Bracket", stepped_bracket()),
+        ("Stepped", _placed(stepped_block(), (32, 1, 0))),
+        ("Block", _placed(block_with_opening(), (8, 24, 0))),
+    ])
