@@ -265,7 +265,62 @@ def study_tessellation(rows, quick):
                          time_s=dt, memory_mb=mem, note=f"{len(scene.triangles)} triangles"))
 
 
-STUDIES = [study_shadow_area, study_threads, study_shadow_outlines, study_tone, study_tessellation]
+def study_visible_lines(rows, quick):
+    """Visible-line error of quantitative invisibility against OpenCASCADE's exact hidden lines, as the
+    tessellation of a curved part gets finer: the length of ours not within 0.05 mm of OCCT's visible
+    edges plus the length of theirs not within 0.05 mm of ours, over OCCT's total visible length."""
+    try:
+        from AppelWorkbench.engine import visibility
+        sys.path.append("/usr/lib/freecad-python3/lib")
+        import FreeCAD  # noqa: F401  (must come before Part)
+        import Part
+        from AppelWorkbench.app.extract import ShapeItem, Tessellation, extract_shapes
+    except Exception as e:
+        rows.append(dict(study="visible_lines", scene="-", method="lines", parameter="-", value=0, error=float("nan"),
+                         error_unit="-", time_s=0, memory_mb=0, note=f"skipped: {e}"))
+        return
+    path = os.path.join(ROOT, "..", "shared", "models", "face_recognition_sample_part.stp")
+    if not os.path.exists(path):
+        return
+    shape = Part.Shape()
+    shape.read(path)
+    view = (1.0, 1.0, 1.0)
+    ref = []
+    for et in ("Sharp", "OutLine", "Rg1Line"):
+        r = shape.reflectLines(FreeCAD.Vector(*view), FreeCAD.Vector(0, 0, 0), FreeCAD.Vector(0, 0, 1),
+                               EdgeType=et, Visible=True)
+        for e in r.Edges:
+            pts = np.array([[p.x, p.y] for p in e.discretize(Deflection=0.002)])
+            if len(pts) >= 2:
+                ref.append(np.concatenate([pts[:-1], pts[1:]], axis=1))
+    ref = np.concatenate(ref)
+    ref_len = float(np.hypot(ref[:, 2] - ref[:, 0], ref[:, 3] - ref[:, 1]).sum())
+    camera = Camera.orthographic(view, up=(0, 0, 1), target=(0, 0, 0))
+    tol = 0.05
+    for lin in ([0.2, 0.05, 0.02] if quick else [0.5, 0.2, 0.1, 0.05, 0.02, 0.01]):
+        scene = extract_shapes([ShapeItem("Part", shape.copy(), "Part")], Tessellation(linear=lin, angular=0.5))
+        lines, dt, mem = _measure(lambda: visibility.visible_lines(scene, camera, hidden=False))
+        ours = np.asarray(lines["outline"], float).reshape(-1, 4)
+        pa, wa = _sample_weighted(ours, 0.01)
+        pb, wb = _sample_weighted(ref, 0.01)
+        miss = wa[_dist_to_segments(pa, ref) > tol].sum() + wb[_dist_to_segments(pb, ours) > tol].sum()
+        rows.append(dict(study="visible_lines", scene="face_recognition_sample_part", method="lines",
+                         parameter="linear_deflection", value=lin, error=float(miss / ref_len),
+                         error_unit="length fraction", time_s=dt, memory_mb=mem,
+                         note=f"{len(scene.triangles)} triangles; tolerance {tol} mm; OCCT visible {ref_len:.1f} mm"))
+
+
+def _sample_weighted(seg, step):
+    seg = np.asarray(seg, float).reshape(-1, 4)
+    L = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1])
+    n = np.maximum(1, np.ceil(L / step).astype(int))
+    idx = np.repeat(np.arange(len(seg)), n)
+    k = np.concatenate([(np.arange(m) + 0.5) / m for m in n]) if len(n) else np.zeros(0)
+    pts = seg[idx, :2] + (seg[idx, 2:] - seg[idx, :2]) * k[:, None]
+    return pts, (L / n)[idx]
+
+
+STUDIES = [study_shadow_area, study_visible_lines, study_threads, study_shadow_outlines, study_tone, study_tessellation]
 
 
 def pareto(points):
