@@ -96,6 +96,7 @@ def main(argv=None):
                 "method_with_plan_s": round(min(m_plan), 5), "method_all_forced_s": round(min(m_all), 5),
                 "method_speedup": round(min(m_all) / min(m_plan), 3) if min(m_plan) > 0 else None,
                 "plan_s": round(plan.time_s, 5),
+                "auto_method": plan_effects(scene, cam, lights, st.__class__(**{**st.__dict__, "method": "auto"})).method,
                 "skipped": [d.name if d.light is None else f"{d.name}:{d.light}" for d in plan.decisions
                             if not d.enabled and d.planned is False],
                 "estimated_saving_s": round(plan.estimated_saving_s(), 5),
@@ -107,6 +108,14 @@ def main(argv=None):
             print(f"{name:26s} {method:15s} plan {a:8.4f} s  all on {b:8.4f} s  saving {row['saving_pct']:5.1f}%  "
                   f"method x{row['method_speedup']} (planner {plan.time_s * 1e3:.1f} ms; model {row['model_all_forced_s']:.4f} s) "
                   f"skipped {','.join(row['skipped']) or '-'}")
+    choice = []
+    for name in dict.fromkeys(r["scene"] for r in rows):
+        mine = {r["method"]: r for r in rows if r["scene"] == name}
+        if len(mine) == 2:
+            r0 = next(iter(mine.values()))
+            measured = min(mine, key=lambda m: mine[m]["with_plan_s"])
+            choice.append({"scene": name, "auto_picks": r0["auto_method"], "measured_faster_cpu": measured,
+                           "cpu_s": {m: mine[m]["with_plan_s"] for m in mine}})
     ratios = {m: [r["wall_all_forced_s"] / r["model_all_forced_s"] for r in rows
                   if r["method"] == m and r["model_all_forced_s"] > 0] for m in methods}
     out = {
@@ -115,6 +124,7 @@ def main(argv=None):
         "command": "bin/appel bench plan" + (" --quick" if args.quick else ""),
         "repeat": repeat,
         "rows": rows,
+        "method_choice": choice,
         "calibration": {"cost_model": COST,
                         "measured_over_model_median": {m: round(float(np.median(v)), 3) for m, v in ratios.items() if v}},
     }
@@ -122,7 +132,10 @@ def main(argv=None):
     from AppelWorkbench.output.atomic import atomic_write
     atomic_write(os.path.join(RESULTS, "plan.json"), json.dumps(out, indent=1), "w")
     print("measured/model (median):", out["calibration"]["measured_over_model_median"])
-    atomic_write(os.path.join(RESULTS, "plan.md"), markdown_table(rows), "w")
+    table = markdown_table(rows) + "\n| scene | `--method auto` picks | faster by CPU time (s) |\n|---|---|---|\n" + "".join(
+        f"| {c['scene']} | {c['auto_picks']} | {c['measured_faster_cpu']} "
+        f"({', '.join(f'{m} {v:.3f}' for m, v in c['cpu_s'].items())}) |\n" for c in choice)
+    atomic_write(os.path.join(RESULTS, "plan.md"), table, "w")
     return 0
 
 

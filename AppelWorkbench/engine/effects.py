@@ -15,21 +15,22 @@ from typing import Callable
 from .facts import FUSION_SPACING_MM, LEGIBLE_SPACINGS, SHADING_METHODS, SceneFacts
 
 # ---- the cost model (seconds per unit of work), stated until measured -----------------------------
-# Calibrated from bench/bench_plan.py (bench/results/plan.json, "calibration") on this 2-core machine.
+# Calibrated from bench/bench_plan.py (bench/results/plan.json: the stage timings of the all-on
+# renders, wall time on the shared 2-core machine, 2026-12-12 18:15 UTC, after the array-based drawing).
 COST = {
-    "eye_ray_s": 3.0e-6,          # points: one roster spot's eye ray, hit point and bookkeeping
-    "shadow_ray_s": 2.5e-6,       # one shadow ray toward one light, with the lit-side test
+    "eye_ray_s": 1.3e-6,          # points: one roster spot's eye ray, hit point and bookkeeping
+    "shadow_ray_s": 1.4e-6,       # one shadow ray toward one light, with the lit-side test
     "shade_spot_s": 3.0e-7,       # tone laws per spot and light (numpy, eq. 1-5)
     "tone_spot_s": 2.0e-8,        # eq. 6 per spot
     "falloff_spot_s": 3.0e-8,     # (D_ref/D)^2 per spot and point light
-    "symbol_s": 1.3e-5,           # one symbol placed on the page (Python)
-    "clipped_symbol_s": 2.8e-5,   # one clipped symbol (cutting planes)
-    "outline_sample_s": 3.0e-6,   # one eye ray along a drawn edge (outline by eye rays)
+    "symbol_s": 1.4e-6,           # one symbol placed on the page (Python)
+    "clipped_symbol_s": 1.0e-6,   # one clipped symbol (cutting planes)
+    "outline_sample_s": 2.0e-6,   # one eye ray along a drawn edge (outline by eye rays)
     "edge_qi_s": 2.0e-5,          # hidden-line removal per drawn edge (QI)
     "outline_edge_s": 3.0e-5,     # shadow outline per drawn edge and light
     "hidden_seg_s": 2.0e-6,       # one hidden segment placed on a layer
     "plane_face_s": 5.0e-7,       # cutting planes: one row plane against one face
-    "interval_spot_s": 3.5e-6,    # cutting planes: one roster spot from the row's intervals
+    "interval_spot_s": 5.0e-7,    # cutting planes: one roster spot from the row's intervals
 }
 
 
