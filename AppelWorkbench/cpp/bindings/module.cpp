@@ -18,6 +18,8 @@
 #include "appel/raycast.h"
 #include "appel/section.h"
 #include "appel/pathorder.h"
+#include "appel/qi.h"
+#include "appel/shadow.h"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -138,6 +140,84 @@ nb::ndarray<nb::numpy, int32_t> RayCountHits(const appel::RayScene& s, InArray<d
 }
 
 // [section: qi] (quantitative-invisibility issue)
+appel::MeshInput QiMesh(const InArray<double>& v, const InArray<int32_t>& t, const InArray<int32_t>& tf,
+                        const InArray<double>& fn, const InArray<uint8_t>& two) {
+  RequireShape(v, 2, 3, "vertices"); RequireShape(t, 2, 3, "triangles"); RequireShape(fn, 2, 3, "face_normal");
+  if (tf.ndim() != 1 || tf.shape(0) != t.shape(0)) throw nb::value_error("tri_face: one entry per triangle");
+  if (two.ndim() != 1 || two.shape(0) != fn.shape(0)) throw nb::value_error("face_two_sided: one entry per face");
+  appel::MeshInput m;
+  m.vertices = v.data(); m.nVertices = v.shape(0);
+  m.triangles = t.data(); m.triFace = tf.data(); m.nTriangles = t.shape(0);
+  m.faceNormal = fn.data(); m.faceTwoSided = two.data(); m.nFaces = fn.shape(0);
+  return m;
+}
+
+appel::ViewFrame QiFrame(const InArray<double>& f, double distance) {
+  RequireShape(f, 2, 3, "frame");
+  if (f.shape(0) != 4) throw nb::value_error("frame: rows origin, x, y, z");
+  const double* p = f.data();
+  appel::ViewFrame fr;
+  fr.origin = {p[0], p[1], p[2]}; fr.x = {p[3], p[4], p[5]}; fr.y = {p[6], p[7], p[8]}; fr.z = {p[9], p[10], p[11]};
+  fr.distance = distance;
+  return fr;
+}
+
+nb::dict QiStatsDict(const appel::QiStats& s) {
+  nb::dict d;
+  d["contours"] = s.contours; d["hiding_triangles"] = s.hidingTriangles; d["lines"] = s.lines;
+  d["crossings"] = s.crossings; d["pieces"] = s.pieces; d["checked"] = s.checked;
+  d["disagreements"] = s.disagreements; d["reseeded"] = s.reseeded;
+  return d;
+}
+
+nb::tuple HiddenLines(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf, InArray<double> fn,
+                      InArray<uint8_t> two, InArray<int32_t> edges, InArray<int64_t> efs, InArray<int32_t> ef,
+                      InArray<uint8_t> mode, InArray<double> frame, double distance, int check_every) {
+  appel::MeshInput m = QiMesh(v, t, tf, fn, two);
+  RequireShape(edges, 2, 2, "edges");
+  const size_t ne = edges.shape(0);
+  if (efs.ndim() != 1 || efs.shape(0) != ne + 1) throw nb::value_error("edge_face_start: edges + 1 entries");
+  if (mode.ndim() != 1 || mode.shape(0) != ne) throw nb::value_error("mode: one entry per edge");
+  if (ne && (efs.data()[ne] > static_cast<int64_t>(ef.shape(0)))) throw nb::value_error("edge_faces too short");
+  appel::LineInput li;
+  li.edges = edges.data(); li.nEdges = ne; li.edgeFaceStart = efs.data(); li.edgeFaces = ef.data(); li.mode = mode.data();
+  const appel::ViewFrame fr = QiFrame(frame, distance);
+  appel::HiddenLineResult r;
+  {
+    nb::gil_scoped_release release;
+    r = appel::ComputeHiddenLines(m, li, fr, check_every);
+  }
+  const size_t np = r.pieceQi.size();
+  return nb::make_tuple(ToNumpy(std::move(r.pieceEdge), {np}), ToNumpy(std::move(r.pieceT), {np, 2}),
+                        ToNumpy(std::move(r.pieceQi), {np}), ToNumpy(std::move(r.pieceXY), {np, 4}),
+                        ToNumpy(std::move(r.edgeIsContour), {ne}), QiStatsDict(r.stats), static_cast<int>(r.status));
+}
+
+nb::tuple QiCount(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf, InArray<double> fn,
+                  InArray<uint8_t> two, InArray<double> frame, double distance, InArray<double> points,
+                  InArray<int32_t> exclude) {
+  appel::MeshInput m = QiMesh(v, t, tf, fn, two);
+  RequireShape(points, 2, 3, "points");
+  RequireShape(exclude, 2, -1, "exclude");
+  const size_t n = points.shape(0), k = exclude.shape(1);
+  if (exclude.shape(0) != n) throw nb::value_error("exclude: one row per point");
+  const appel::ViewFrame fr = QiFrame(frame, distance);
+  std::vector<int32_t> out(n, -1);
+  appel::Status st;
+  {
+    nb::gil_scoped_release release;
+    appel::ViewMesh vm;
+    st = vm.Build(m, fr);
+    if (st == appel::Status::Ok)
+      for (size_t i = 0; i < n; ++i) {
+        const double* p = points.data() + 3 * i;
+        appel::Point3 s;
+        if (fr.ToScreen(appel::Point3(p[0], p[1], p[2]), &s)) out[i] = vm.CountHiding(s, exclude.data() + k * i, static_cast<int>(k));
+      }
+  }
+  return nb::make_tuple(ToNumpy(std::move(out), {n}), static_cast<int>(st));
+}
+
 
 // [section: sections] (cutting-planes issue)
 std::vector<appel::RowInterval> IntervalsFromArrays(InArray<int64_t> row, InArray<double> u, InArray<int32_t> face,
@@ -244,6 +324,27 @@ nb::tuple SectionSitesPy(InArray<int64_t> ivRow, InArray<double> ivU, InArray<in
 }
 
 // [section: shadows] (shadow outlines)
+nb::tuple ShadowOutlines(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf, InArray<double> fn,
+                         InArray<uint8_t> two, InArray<double> frame, double distance, InArray<double> light,
+                         bool is_point, InArray<double> center, bool exact, double segment_length) {
+  appel::MeshInput m = QiMesh(v, t, tf, fn, two);
+  if (light.ndim() != 1 || light.shape(0) != 3 || center.ndim() != 1 || center.shape(0) != 3)
+    throw nb::value_error("light and center: three numbers each");
+  const appel::ViewFrame eye = QiFrame(frame, distance);
+  const appel::ViewFrame lf = appel::ViewFrame::FromLight({light.data()[0], light.data()[1], light.data()[2]}, is_point,
+                                                         {center.data()[0], center.data()[1], center.data()[2]});
+  appel::ShadowResult r;
+  {
+    nb::gil_scoped_release release;
+    r = exact ? appel::ShadowOutlinesExact(m, eye, lf) : appel::ShadowOutlinesSegments(m, eye, lf, segment_length);
+  }
+  const size_t n = r.receiver.size();
+  nb::dict d;
+  d["casters"] = r.casters; d["pieces"] = r.pieces; d["dropped"] = r.dropped;
+  return nb::make_tuple(ToNumpy(std::move(r.xy), {n, 4}), ToNumpy(std::move(r.model), {n, 6}),
+                        ToNumpy(std::move(r.receiver), {n}), d, static_cast<int>(r.status));
+}
+
 
 // [section: optimize] (plotter pen-path ordering)
 nb::tuple OrderStrokesBinding(InArray<double> ends, double startX, double startY, int twoOptPasses, int64_t maxBlock) {
@@ -284,6 +385,11 @@ NB_MODULE(_appel, m) {
            "Number of triangle crossings before tmax per ray.");
   m.def("ray_scene", &MakeRayScene, "vertices"_a, "triangles"_a, "tri_face"_a, "Build a RayScene (SAH BVH).");
   // [section: defs qi]
+  m.def("hidden_lines", &HiddenLines, "vertices"_a, "triangles"_a, "tri_face"_a, "face_normal"_a, "face_two_sided"_a,
+        "edges"_a, "edge_face_start"_a, "edge_faces"_a, "mode"_a, "frame"_a, "distance"_a, "check_every"_a,
+        "QI pieces of material lines: (edge, t (M,2), qi, xy (M,4), edge_is_contour, stats, status).");
+  m.def("qi_count", &QiCount, "vertices"_a, "triangles"_a, "tri_face"_a, "face_normal"_a, "face_two_sided"_a,
+        "frame"_a, "distance"_a, "points"_a, "exclude"_a, "Direct ray count of hiding faces at model points: (counts, status).");
   // [section: defs sections]
   m.def("cut_sections", &CutSectionsPy, "vertices"_a, "loop_verts"_a, "loop_start"_a, "face_loop_start"_a,
         "face_normal"_a, "facing"_a, "lights"_a, "perspective"_a, "distance"_a, "spacing"_a, "row_first"_a,
@@ -293,6 +399,9 @@ NB_MODULE(_appel, m) {
         "rows"_a, "xs_even"_a, "xs_odd"_a, "spacing"_a,
         "Roster sites along the rows from the intervals: (xy, h, face, lit bytes, clip).");
   // [section: defs shadows]
+  m.def("shadow_outlines", &ShadowOutlines, "vertices"_a, "triangles"_a, "tri_face"_a, "face_normal"_a,
+        "face_two_sided"_a, "frame"_a, "distance"_a, "light"_a, "is_point"_a, "center"_a, "exact"_a, "segment_length"_a,
+        "Shadow outlines seen from the eye: (xy (M,4), model (M,6), receiver face, stats, status).");
   // [section: defs optimize]
   m.def("order_strokes", &OrderStrokesBinding, "ends"_a, "start_x"_a, "start_y"_a, "two_opt_passes"_a, "max_block"_a,
         "Greedy nearest-neighbour order with reversal (+ 2-opt) of strokes (N,4) start/end; -> order, reversed, moves.");

@@ -1,0 +1,163 @@
+// Quantitative invisibility (Appel 1967/68): contour lines of a view, QI along material lines split
+// exactly where it changes, and the direct ray count that seeds and re-checks it.
+//
+// Everything is decided in "screen space": orthographic view coordinates, or for a perspective view
+// the projective image of them (x d/w, y d/w, z d/w with w = d - z), which maps lines to lines and
+// planes to planes and sends the eye to +infinity along z. Every yes/no decision (a triangle seen
+// from its spatial side, a crossing, which of two lines is nearer, a point inside a triangle) is an
+// exact Orient2d/Orient3d on those screen coordinates, so all decisions are consistent with one another.
+//
+// Tie rule (documented in docs/hidden-lines.md): a walked line is displaced symbolically by
+// eps*(1,0) + eps^2*(0,1) in the picture plane (simulation of simplicity), so it never passes exactly
+// through a contour vertex and is never collinear with a contour: such a line is decided as if moved
+// a vanishing amount right (then up). Depth ties (a point on the hiding plane) are "not hidden": a
+// surface never hides the points lying on it. Faces that carry the walked line never hide it.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "appel/grid2d.h"
+#include "appel/status.h"
+#include "appel/vecmath.h"
+
+namespace appel {
+
+/// A viewpoint: picture frame (origin, x, y, z toward the eye) and eye distance (0 = orthographic).
+struct ViewFrame {
+  Point3 origin;
+  Vector3 x{1, 0, 0}, y{0, 1, 0}, z{0, 0, 1};
+  double distance = 0;
+
+  /// Screen-space image of a model point; false if it is not in front of a perspective eye.
+  bool ToScreen(const Point3& p, Point3* s) const;
+  /// Model point of a screen-space point (inverse of ToScreen).
+  Point3 FromScreen(const Point3& s) const;
+  /// A frame looking from a light: distant (direction toward it) or point light (position), aimed at `center`.
+  static ViewFrame FromLight(const Vector3& dirOrPos, bool isPoint, const Point3& center);
+};
+
+/// Triangulated faces over shared vertices (borrowed arrays, row-major).
+struct MeshInput {
+  const double* vertices = nullptr;   // (nVertices, 3)
+  size_t nVertices = 0;
+  const int32_t* triangles = nullptr; // (nTriangles, 3)
+  const int32_t* triFace = nullptr;   // (nTriangles,)
+  size_t nTriangles = 0;
+  const double* faceNormal = nullptr; // (nFaces, 3): orients each triangle (outer side)
+  const uint8_t* faceTwoSided = nullptr;  // (nFaces,): sheets hide from both sides
+  size_t nFaces = 0;
+};
+
+/// One contour line of the view: an edge of the triangulation across which the number of hiding
+/// triangles changes (between a face seen from its spatial side and one not; a sheet's border).
+struct ContourEdge {
+  int32_t v0, v1;          // screen vertex ids
+  uint32_t triBegin, triEnd;  // range in ViewMesh::contourTri_/contourSide_
+};
+
+/// A run of constant QI along a walked line, in the line's parameter t in [0, 1].
+struct QiPiece {
+  double t0, t1;
+  int32_t qi;
+};
+
+struct QiStats {
+  uint64_t contours = 0, hidingTriangles = 0, lines = 0, crossings = 0, pieces = 0;
+  uint64_t checked = 0, disagreements = 0, reseeded = 0;
+};
+
+/// The scene as seen from one viewpoint: screen vertices, hiding triangles, contour lines and the
+/// grids over them.
+class ViewMesh {
+ public:
+  Status Build(const MeshInput& mesh, const ViewFrame& frame);
+
+  /// QI along the segment a-b (screen points). `exclude` lists faces that carry the segment (they never
+  /// hide it); contours sharing vertex va or vb (ids, -1 = none) meet the line only at its ends and are
+  /// left to the seed count. The seed is a direct ray count on the longest piece.
+  std::vector<QiPiece> Walk(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude,
+                            int32_t va, int32_t vb, QiStats* stats);
+
+  /// Direct ray count at a screen point: hiding triangles strictly in front whose projection contains
+  /// the (symbolically displaced) point, faces in `exclude` left out (Appel's seeding count).
+  int CountHiding(const Point3& p, const int32_t* exclude, int nExclude);
+
+  /// Nearest triangle strictly behind p along the view ray (any orientation), faces in `exclude` left
+  /// out; -1 if none. Used for "the next surface behind" from a light (Appel Fig. 7).
+  int32_t NextBehind(const Point3& p, const int32_t* exclude, int nExclude);
+
+  /// Triangles seen at all (either side) whose projected bounding box meets `box`.
+  void TrianglesNear(const Box2& box, std::vector<int32_t>* out);
+
+  /// Screen depth at (x, y) of the plane of triangle t.
+  double PlaneDepth(int32_t t, double x, double y) const;
+
+  const ViewFrame& frame() const { return frame_; }
+  const std::vector<Point3>& screen() const { return sv_; }
+  const std::vector<ContourEdge>& contours() const { return contours_; }
+  int32_t TriFace(int32_t t) const { return triFace_[t]; }
+  /// +1 hiding (seen from its spatial side, or any side of a sheet), 0 not.
+  int8_t TriHiding(int32_t t) const { return hiding_[t]; }
+  /// Orientation of the projected triangle (+1 counter-clockwise after orienting by the face normal).
+  int8_t TriFacing(int32_t t) const { return facing_[t]; }
+  const std::array<int32_t, 3>& Tri(int32_t t) const { return tri_[t]; }
+  /// Sum over the hiding triangles at screen edge (u, v) of the side they lie on (0: not a contour).
+  int ContourWeight(int32_t u, int32_t v) const;
+  /// Faces of the triangles at edge (u, v).
+  void EdgeFaces(int32_t u, int32_t v, std::vector<int32_t>* faces) const;
+  bool IsContour(int32_t u, int32_t v) const { return ContourWeight(u, v) != 0; }
+
+ private:
+  bool Excluded(int32_t face, const int32_t* ex, int n) const {
+    for (int i = 0; i < n; ++i) if (ex[i] == face) return true;
+    return false;
+  }
+  bool InsideDisplaced(int32_t t, double px, double py) const;
+  int64_t EdgeKeyIndex(int32_t u, int32_t v) const;
+
+  ViewFrame frame_;
+  std::vector<Point3> sv_;
+  std::vector<std::array<int32_t, 3>> tri_;  // counter-clockwise in screen xy for facing != 0
+  std::vector<int32_t> triFace_;
+  std::vector<int8_t> hiding_, facing_;
+  std::vector<Box2> triBox_;
+  std::vector<int32_t> hidingIds_, allIds_;
+  Grid2D hidingGrid_, allGrid_, contourGrid_;
+  std::vector<ContourEdge> contours_;
+  std::vector<int32_t> contourTri_;
+  std::vector<int8_t> contourSide_;
+  // Triangle-edge table: sorted keys (min,max vertex) with the triangles on them.
+  std::vector<uint64_t> edgeKey_;
+  std::vector<uint32_t> edgeTriStart_;
+  std::vector<int32_t> edgeTri_;
+  std::vector<uint32_t> epochFace_;
+};
+
+/// Material lines to walk: scene edges (vertex pairs), the faces each lies on, and a mode per edge
+/// (1 = always drawn, 2 = drawn only where it is a contour: smooth edges, seams, tangent edges).
+struct LineInput {
+  const int32_t* edges = nullptr;         // (nEdges, 2)
+  size_t nEdges = 0;
+  const int64_t* edgeFaceStart = nullptr; // (nEdges + 1,)
+  const int32_t* edgeFaces = nullptr;
+  const uint8_t* mode = nullptr;          // (nEdges,)
+};
+
+struct HiddenLineResult {
+  std::vector<int32_t> pieceEdge;
+  std::vector<double> pieceT;   // (pieces, 2)
+  std::vector<int32_t> pieceQi;
+  std::vector<double> pieceXY;  // (pieces, 4) picture-plane endpoints
+  std::vector<uint8_t> edgeIsContour;
+  QiStats stats;
+  Status status = Status::Ok;
+};
+
+/// Hidden lines of one view (Appel 1967): every drawn material line split into runs of constant QI.
+/// `checkEvery`: re-check every k-th piece (1 = all, 0 = none) by a direct ray count; a disagreement
+/// is counted and the line re-seeded piece by piece.
+HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& lines, const ViewFrame& frame,
+                                    int checkEvery);
+
+}  // namespace appel

@@ -1,0 +1,395 @@
+// Quantitative invisibility: screen-space view mesh, contour lines, QI walks and direct ray counts.
+#include "appel/qi.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "appel/predicates.h"
+
+namespace appel {
+namespace {
+
+inline int Sign(double v) { return (v > 0) - (v < 0); }
+
+/// Orientation of the point p displaced by eps*(1,0)+eps^2*(0,1) against the fixed line c0 -> c1.
+inline int OrientDisplacedPoint(const Point3& c0, const Point3& c1, double px, double py) {
+  int o = Orient2d(c0.x, c0.y, c1.x, c1.y, px, py);
+  if (o != 0) return o;
+  o = Sign(c0.y - c1.y);  // d/d eps of cross(c1 - c0, p + eps*(1,0) - c0)
+  if (o != 0) return o;
+  return Sign(c1.x - c0.x);
+}
+
+/// Orientation of the fixed point w against the displaced line a' -> b' (same displacement).
+inline int OrientDisplacedLine(const Point3& a, const Point3& b, const Point3& w) {
+  int o = Orient2d(a.x, a.y, b.x, b.y, w.x, w.y);
+  if (o != 0) return o;
+  o = Sign(b.y - a.y);
+  if (o != 0) return o;
+  return Sign(a.x - b.x);
+}
+
+inline uint64_t EdgeKey(int32_t u, int32_t v) {
+  const uint32_t a = static_cast<uint32_t>(std::min(u, v)), b = static_cast<uint32_t>(std::max(u, v));
+  return (static_cast<uint64_t>(a) << 32) | b;
+}
+
+struct Event {
+  double t;
+  int delta;
+};
+
+}  // namespace
+
+bool ViewFrame::ToScreen(const Point3& p, Point3* s) const {
+  const Vector3 q = p - origin;
+  const double vx = Dot(q, x), vy = Dot(q, y), vz = Dot(q, z);
+  if (distance <= 0) { *s = Point3(vx, vy, vz); return std::isfinite(vx) && std::isfinite(vy) && std::isfinite(vz); }
+  const double w = (distance - vz) / distance;
+  if (!(w > 0)) return false;
+  *s = Point3(vx / w, vy / w, vz / w);
+  return true;
+}
+
+Point3 ViewFrame::FromScreen(const Point3& s) const {
+  double vx = s.x, vy = s.y, vz = s.z;
+  if (distance > 0) {
+    vz = s.z * distance / (distance + s.z);
+    const double w = (distance - vz) / distance;
+    vx = s.x * w;
+    vy = s.y * w;
+  }
+  return origin + x * vx + y * vy + z * vz;
+}
+
+ViewFrame ViewFrame::FromLight(const Vector3& dirOrPos, bool isPoint, const Point3& center) {
+  ViewFrame f;
+  f.origin = center;
+  Vector3 zz = isPoint ? dirOrPos - center : dirOrPos;
+  const double len = Length(zz);
+  f.z = zz / len;
+  f.distance = isPoint ? len : 0.0;
+  const Vector3 a = Abs(f.z);
+  const Vector3 helper = (a.x <= a.y && a.x <= a.z) ? Vector3(1, 0, 0) : (a.y <= a.z ? Vector3(0, 1, 0) : Vector3(0, 0, 1));
+  f.x = Normalize(Cross(helper, f.z));
+  f.y = Cross(f.z, f.x);
+  return f;
+}
+
+Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame) {
+  frame_ = frame;
+  const size_t nv = mesh.nVertices, nt = mesh.nTriangles;
+  sv_.assign(nv, Point3());
+  std::vector<uint8_t> used(nv, 0);
+  for (size_t t = 0; t < 3 * nt; ++t) {
+    const int32_t v = mesh.triangles[t];
+    if (v < 0 || static_cast<size_t>(v) >= nv) return Status::BadIndex;
+    used[v] = 1;
+  }
+  for (size_t i = 0; i < nv; ++i) {
+    const Point3 p(mesh.vertices[3 * i], mesh.vertices[3 * i + 1], mesh.vertices[3 * i + 2]);
+    if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) {
+      if (used[i]) return Status::NonFiniteVertex;
+      continue;
+    }
+    if (!frame.ToScreen(p, &sv_[i]) && used[i]) return Status::DegenerateCamera;
+  }
+  // Classify each triangle: seen from its spatial side (projected counter-clockwise once oriented
+  // by its face normal), or, for a sheet, seen at all (Appel: a face hides only from its spatial side).
+  tri_.resize(nt);
+  triFace_.resize(nt);
+  hiding_.assign(nt, 0);
+  facing_.assign(nt, 0);
+  triBox_.resize(nt);
+  hidingIds_.clear();
+  allIds_.clear();
+  for (size_t t = 0; t < nt; ++t) {
+    std::array<int32_t, 3> v = {mesh.triangles[3 * t], mesh.triangles[3 * t + 1], mesh.triangles[3 * t + 2]};
+    const int32_t f = mesh.triFace[t];
+    if (f < 0 || static_cast<size_t>(f) >= mesh.nFaces) return Status::BadIndex;
+    triFace_[t] = f;
+    const Point3 p0(mesh.vertices[3 * v[0]], mesh.vertices[3 * v[0] + 1], mesh.vertices[3 * v[0] + 2]);
+    const Point3 p1(mesh.vertices[3 * v[1]], mesh.vertices[3 * v[1] + 1], mesh.vertices[3 * v[1] + 2]);
+    const Point3 p2(mesh.vertices[3 * v[2]], mesh.vertices[3 * v[2] + 1], mesh.vertices[3 * v[2] + 2]);
+    const Vector3 n(mesh.faceNormal[3 * f], mesh.faceNormal[3 * f + 1], mesh.faceNormal[3 * f + 2]);
+    if (Dot(Cross(p1 - p0, p2 - p0), n) < 0) std::swap(v[1], v[2]);
+    const Point3 &s0 = sv_[v[0]], &s1 = sv_[v[1]], &s2 = sv_[v[2]];
+    const int o = Orient2d(s0.x, s0.y, s1.x, s1.y, s2.x, s2.y);
+    facing_[t] = static_cast<int8_t>(o);
+    if (o < 0) std::swap(v[1], v[2]);  // keep every projected triangle counter-clockwise
+    tri_[t] = v;
+    const bool sheet = mesh.faceTwoSided && mesh.faceTwoSided[f];
+    hiding_[t] = static_cast<int8_t>(sheet ? (o != 0) : (o > 0));
+    Box2 b;
+    b.Add(s0.x, s0.y); b.Add(s1.x, s1.y); b.Add(s2.x, s2.y);
+    triBox_[t] = b;
+    if (o != 0) allIds_.push_back(static_cast<int32_t>(t));
+    if (hiding_[t]) hidingIds_.push_back(static_cast<int32_t>(t));
+  }
+  {
+    std::vector<Box2> boxes;
+    boxes.reserve(hidingIds_.size());
+    for (int32_t t : hidingIds_) boxes.push_back(triBox_[t]);
+    hidingGrid_.Build(boxes, 2.0);
+    boxes.clear();
+    for (int32_t t : allIds_) boxes.push_back(triBox_[t]);
+    allGrid_.Build(boxes, 2.0);
+  }
+  // Triangle-edge table: every edge with the triangles on it.
+  std::vector<std::pair<uint64_t, int32_t>> keys;
+  keys.reserve(3 * nt);
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
+      if (u != w) keys.emplace_back(EdgeKey(u, w), static_cast<int32_t>(t));
+    }
+  std::sort(keys.begin(), keys.end());
+  edgeKey_.clear(); edgeTriStart_.clear(); edgeTri_.clear();
+  for (size_t i = 0; i < keys.size(); ++i) {
+    if (i == 0 || keys[i].first != keys[i - 1].first) { edgeKey_.push_back(keys[i].first); edgeTriStart_.push_back(static_cast<uint32_t>(i)); }
+    edgeTri_.push_back(keys[i].second);
+  }
+  edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
+  // Contour lines (Appel 1967): edges where the hiding triangles on the two sides differ in number.
+  contours_.clear(); contourTri_.clear(); contourSide_.clear();
+  std::vector<Box2> cbox;
+  for (size_t e = 0; e < edgeKey_.size(); ++e) {
+    const int32_t u = static_cast<int32_t>(edgeKey_[e] >> 32), v = static_cast<int32_t>(edgeKey_[e] & 0xffffffffu);
+    const Point3 &a = sv_[u], &b = sv_[v];
+    if (a.x == b.x && a.y == b.y) continue;  // seen end-on: no crossing possible
+    const uint32_t begin = static_cast<uint32_t>(contourTri_.size());
+    int weight = 0;
+    for (uint32_t k = edgeTriStart_[e]; k < edgeTriStart_[e + 1]; ++k) {
+      const int32_t t = edgeTri_[k];
+      if (!hiding_[t]) continue;
+      int32_t w = tri_[t][0];
+      for (int j = 0; j < 3; ++j) if (tri_[t][j] != u && tri_[t][j] != v) w = tri_[t][j];
+      const Point3& c = sv_[w];
+      const int side = Orient2d(a.x, a.y, b.x, b.y, c.x, c.y);
+      weight += side;
+      contourTri_.push_back(t);
+      contourSide_.push_back(static_cast<int8_t>(side));
+    }
+    if (weight == 0) { contourTri_.resize(begin); contourSide_.resize(begin); continue; }
+    contours_.push_back({u, v, begin, static_cast<uint32_t>(contourTri_.size())});
+    Box2 b2; b2.Add(a.x, a.y); b2.Add(b.x, b.y);
+    cbox.push_back(b2);
+  }
+  contourGrid_.Build(cbox, 1.0);
+  return Status::Ok;
+}
+
+int64_t ViewMesh::EdgeKeyIndex(int32_t u, int32_t v) const {
+  const uint64_t k = EdgeKey(u, v);
+  auto it = std::lower_bound(edgeKey_.begin(), edgeKey_.end(), k);
+  if (it == edgeKey_.end() || *it != k) return -1;
+  return it - edgeKey_.begin();
+}
+
+int ViewMesh::ContourWeight(int32_t u, int32_t v) const {
+  const int64_t e = EdgeKeyIndex(u, v);
+  if (e < 0) return 0;
+  const int32_t a = std::min(u, v), b = std::max(u, v);
+  const Point3 &pa = sv_[a], &pb = sv_[b];
+  if (pa.x == pb.x && pa.y == pb.y) return 0;
+  int weight = 0;
+  for (uint32_t k = edgeTriStart_[e]; k < edgeTriStart_[e + 1]; ++k) {
+    const int32_t t = edgeTri_[k];
+    if (!hiding_[t]) continue;
+    int32_t w = tri_[t][0];
+    for (int j = 0; j < 3; ++j) if (tri_[t][j] != a && tri_[t][j] != b) w = tri_[t][j];
+    weight += Orient2d(pa.x, pa.y, pb.x, pb.y, sv_[w].x, sv_[w].y);
+  }
+  return weight;
+}
+
+void ViewMesh::EdgeFaces(int32_t u, int32_t v, std::vector<int32_t>* faces) const {
+  faces->clear();
+  const int64_t e = EdgeKeyIndex(u, v);
+  if (e < 0) return;
+  for (uint32_t k = edgeTriStart_[e]; k < edgeTriStart_[e + 1]; ++k) faces->push_back(triFace_[edgeTri_[k]]);
+}
+
+bool ViewMesh::InsideDisplaced(int32_t t, double px, double py) const {
+  const std::array<int32_t, 3>& v = tri_[t];
+  for (int k = 0; k < 3; ++k)
+    if (OrientDisplacedPoint(sv_[v[k]], sv_[v[(k + 1) % 3]], px, py) <= 0) return false;
+  return true;
+}
+
+double ViewMesh::PlaneDepth(int32_t t, double x, double y) const {
+  const Point3 &a = sv_[tri_[t][0]], &b = sv_[tri_[t][1]], &c = sv_[tri_[t][2]];
+  const Vector3 n = Cross(b - a, c - a);
+  return a.z - (n.x * (x - a.x) + n.y * (y - a.y)) / n.z;
+}
+
+int ViewMesh::CountHiding(const Point3& p, const int32_t* exclude, int nExclude) {
+  Box2 q; q.Add(p.x, p.y);
+  int count = 0;
+  hidingGrid_.Query(q, [&](uint32_t k) {
+    const int32_t t = hidingIds_[k];
+    const Box2& b = triBox_[t];
+    if (p.x < b.x0 || p.x > b.x1 || p.y < b.y0 || p.y > b.y1) return;
+    if (Excluded(triFace_[t], exclude, nExclude)) return;
+    if (!InsideDisplaced(t, p.x, p.y)) return;
+    // Strictly in front: p lies below the plane of the counter-clockwise triangle (Orient3d > 0).
+    const std::array<int32_t, 3>& v = tri_[t];
+    if (Orient3d(sv_[v[0]], sv_[v[1]], sv_[v[2]], p) > 0) ++count;
+  });
+  return count;
+}
+
+void ViewMesh::TrianglesNear(const Box2& box, std::vector<int32_t>* out) {
+  out->clear();
+  allGrid_.Query(box, [&](uint32_t k) {
+    const int32_t t = allIds_[k];
+    if (triBox_[t].Overlaps(box)) out->push_back(t);
+  });
+}
+
+int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclude) {
+  Box2 q; q.Add(p.x, p.y);
+  int32_t best = -1;
+  double bestZ = 0;
+  allGrid_.Query(q, [&](uint32_t k) {
+    const int32_t t = allIds_[k];
+    const Box2& b = triBox_[t];
+    if (p.x < b.x0 || p.x > b.x1 || p.y < b.y0 || p.y > b.y1) return;
+    if (Excluded(triFace_[t], exclude, nExclude)) return;
+    if (!InsideDisplaced(t, p.x, p.y)) return;
+    const std::array<int32_t, 3>& v = tri_[t];
+    if (Orient3d(sv_[v[0]], sv_[v[1]], sv_[v[2]], p) >= 0) return;  // not strictly behind p
+    const double z = PlaneDepth(t, p.x, p.y);
+    if (best < 0 || z > bestZ) { best = t; bestZ = z; }
+  });
+  return best;
+}
+
+std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude,
+                                    int32_t va, int32_t vb, QiStats* stats) {
+  std::vector<QiPiece> pieces;
+  if (a.x == b.x && a.y == b.y) {
+    const Point3 m = (a + b) * 0.5;
+    pieces.push_back({0.0, 1.0, CountHiding(m, exclude, nExclude)});
+    return pieces;
+  }
+  // Find where the line passes behind a contour line (Appel 1967): a crossing of the projections
+  // (exact, with the symbolic displacement) where the contour is strictly nearer the eye.
+  std::vector<Event> events;
+  Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  contourGrid_.Query(q, [&](uint32_t ci) {
+    const ContourEdge& c = contours_[ci];
+    if (c.v0 == va || c.v1 == va || c.v0 == vb || c.v1 == vb) return;
+    const Point3 &c0 = sv_[c.v0], &c1 = sv_[c.v1];
+    if (std::max(c0.x, c1.x) < q.x0 || std::min(c0.x, c1.x) > q.x1 || std::max(c0.y, c1.y) < q.y0 || std::min(c0.y, c1.y) > q.y1) return;
+    const int oa = OrientDisplacedPoint(c0, c1, a.x, a.y), ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
+    if (oa == ob) return;
+    const int o0 = OrientDisplacedLine(a, b, c0), o1 = OrientDisplacedLine(a, b, c1);
+    if (o0 == o1) return;
+    // Depth: the contour is nearer the eye at the crossing iff Orient3d(a,b,c0,c1) agrees with the
+    // side of c1 against the line (eye at +infinity along z); coplanar = a tie = not in front.
+    const int d = Orient3d(a, b, c0, c1);
+    if (d == 0 || d != o1) return;
+    int weight = 0;
+    for (uint32_t k = c.triBegin; k < c.triEnd; ++k)
+      if (!Excluded(triFace_[contourTri_[k]], exclude, nExclude)) weight += contourSide_[k];
+    if (weight == 0) return;
+    // Sign from the side of the hiding surface: leaving side oa, entering the other (Appel Fig. 8).
+    const double ex = c1.x - c0.x, ey = c1.y - c0.y;
+    const double den = dx * ey - dy * ex;
+    double t = den != 0 ? ((c0.x - a.x) * ey - (c0.y - a.y) * ex) / den : 0.5;
+    t = std::min(1.0, std::max(0.0, t));
+    events.push_back({t, -oa * weight});
+  });
+  std::sort(events.begin(), events.end(), [](const Event& x, const Event& y) { return x.t < y.t; });
+  if (stats) stats->crossings += events.size();
+  // Pieces between crossings with QI relative to the first; seed on the longest by a direct count.
+  std::vector<QiPiece> raw;
+  raw.reserve(events.size() + 1);
+  double t0 = 0;
+  int rel = 0;
+  for (const Event& e : events) {
+    raw.push_back({t0, e.t, rel});
+    rel += e.delta;
+    t0 = e.t;
+  }
+  raw.push_back({t0, 1.0, rel});
+  size_t longest = 0;
+  for (size_t k = 1; k < raw.size(); ++k)
+    if (raw[k].t1 - raw[k].t0 > raw[longest].t1 - raw[longest].t0) longest = k;
+  const double tm = 0.5 * (raw[longest].t0 + raw[longest].t1);
+  const Point3 m = a + (b - a) * tm;
+  const int seed = CountHiding(m, exclude, nExclude) - raw[longest].qi;
+  for (QiPiece& p : raw) {
+    p.qi += seed;
+    if (p.t1 <= p.t0) continue;
+    if (!pieces.empty() && pieces.back().qi == p.qi) pieces.back().t1 = p.t1;
+    else pieces.push_back(p);
+  }
+  return pieces;
+}
+
+HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& lines, const ViewFrame& frame,
+                                    int checkEvery) {
+  HiddenLineResult r;
+  ViewMesh vm;
+  r.status = vm.Build(mesh, frame);
+  if (r.status != Status::Ok) return r;
+  r.stats.contours = vm.contours().size();
+  for (int32_t t = 0; t < static_cast<int32_t>(mesh.nTriangles); ++t) r.stats.hidingTriangles += vm.TriHiding(t);
+  r.edgeIsContour.assign(lines.nEdges, 0);
+  const std::vector<Point3>& sv = vm.screen();
+  uint64_t pieceCounter = 0;
+  for (size_t e = 0; e < lines.nEdges; ++e) {
+    const int32_t u = lines.edges[2 * e], v = lines.edges[2 * e + 1];
+    if (u < 0 || v < 0 || static_cast<size_t>(u) >= mesh.nVertices || static_cast<size_t>(v) >= mesh.nVertices) {
+      r.status = Status::BadIndex;
+      return r;
+    }
+    const bool contour = vm.IsContour(u, v);
+    r.edgeIsContour[e] = contour;
+    const uint8_t mode = lines.mode[e];
+    if (mode == 0 || (mode == 2 && !contour)) continue;
+    const Point3 &a = sv[u], &b = sv[v];
+    if (a.x == b.x && a.y == b.y) continue;  // seen end-on: nothing to draw
+    const int32_t* ex = lines.edgeFaces + lines.edgeFaceStart[e];
+    const int nex = static_cast<int>(lines.edgeFaceStart[e + 1] - lines.edgeFaceStart[e]);
+    std::vector<QiPiece> pieces = vm.Walk(a, b, ex, nex, u, v, &r.stats);
+    ++r.stats.lines;
+    // Re-check a sample of pieces by a direct ray count; re-seed the line on any disagreement.
+    bool bad = false;
+    for (const QiPiece& p : pieces) {
+      if (checkEvery <= 0 || (pieceCounter++ % checkEvery) != 0) continue;
+      const Point3 m = a + (b - a) * (0.5 * (p.t0 + p.t1));
+      ++r.stats.checked;
+      if (vm.CountHiding(m, ex, nex) != p.qi) bad = true;
+    }
+    if (bad) {
+      ++r.stats.disagreements;
+      ++r.stats.reseeded;
+      std::vector<QiPiece> fixed;
+      for (const QiPiece& p : pieces) {
+        const Point3 m = a + (b - a) * (0.5 * (p.t0 + p.t1));
+        const int qi = vm.CountHiding(m, ex, nex);
+        if (!fixed.empty() && fixed.back().qi == qi) fixed.back().t1 = p.t1;
+        else fixed.push_back({p.t0, p.t1, qi});
+      }
+      pieces.swap(fixed);
+    }
+    for (const QiPiece& p : pieces) {
+      r.pieceEdge.push_back(static_cast<int32_t>(e));
+      r.pieceT.push_back(p.t0);
+      r.pieceT.push_back(p.t1);
+      r.pieceQi.push_back(p.qi);
+      r.pieceXY.push_back(a.x + (b.x - a.x) * p.t0);
+      r.pieceXY.push_back(a.y + (b.y - a.y) * p.t0);
+      r.pieceXY.push_back(a.x + (b.x - a.x) * p.t1);
+      r.pieceXY.push_back(a.y + (b.y - a.y) * p.t1);
+    }
+  }
+  r.stats.pieces = r.pieceQi.size();
+  return r;
+}
+
+}  // namespace appel
