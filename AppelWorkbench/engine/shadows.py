@@ -18,7 +18,8 @@ from .visibility import frame_arrays, mesh_arrays, raise_for_status
 METHODS = ("exact", "segments")
 
 
-def shadow_outline_pieces(scene: Scene, camera: Camera, light, method="exact", segment_length=0.005):
+def shadow_outline_pieces(scene: Scene, camera: Camera, light, method="exact", segment_length=0.005,
+                          depth_tolerance=None):
     """For one light: dict xy (M,4) picture frame, model (M,6), receiver (M,) face, stats."""
     if method not in METHODS:
         raise InputError(f"unknown shadow-outline method {method!r}; use one of: {', '.join(METHODS)}")
@@ -32,7 +33,7 @@ def shadow_outline_pieces(scene: Scene, camera: Camera, light, method="exact", s
     vec = light.position if light.is_point else light.direction
     xy, model, recv, stats, status = core("shadow_outlines").shadow_outlines(
         *mesh_arrays(scene), frame, dist, f64(vec), bool(light.is_point), f64(scene.center()),
-        method == "exact", float(segment_length))
+        method == "exact", float(segment_length), -1.0 if depth_tolerance is None else float(depth_tolerance))
     raise_for_status(status)
     return {"xy": xy, "model": model, "receiver": recv, "stats": stats}
 
@@ -44,7 +45,7 @@ def _contour_length_bound(scene):
     return float(np.linalg.norm(scene.vertices[e[:, 0]] - scene.vertices[e[:, 1]], axis=1).sum())
 
 
-def shadow_outlines(scene: Scene, camera: Camera, lights, method="exact", segment_length=0.005):
+def shadow_outlines(scene: Scene, camera: Camera, lights, method="exact", segment_length=0.005, depth_tolerance=None):
     """(M,4) picture-frame segments of the shadow outlines of all lights."""
-    out = [shadow_outline_pieces(scene, camera, L, method, segment_length)["xy"] for L in lights]
+    out = [shadow_outline_pieces(scene, camera, L, method, segment_length, depth_tolerance)["xy"] for L in lights]
     return np.concatenate(out) if out else np.zeros((0, 4))

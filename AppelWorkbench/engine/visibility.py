@@ -54,9 +54,13 @@ def line_modes(scene: Scene, tangent=False):
     return mode
 
 
-def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=16, modes=None):
+def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=1, modes=None, depth_tolerance=None):
     """QI pieces of the drawn material lines: dict of edge (M,), t (M,2) along the projected edge,
-    qi (M,), xy (M,4) picture-frame segments, edge_is_contour (E,), stats."""
+    qi (M,), xy (M,4) picture-frame segments, edge_is_contour (E,), stats.
+
+    check_every: re-check every k-th piece by a direct ray count (1 = all; cheap), 0 = never.
+    depth_tolerance: how much nearer a surface must be to hide (model mm); None = 1e-7 x the diagonal.
+    Give the tessellation's deflection for assemblies whose parts touch on curved faces."""
     if scene.n_edges == 0 or len(scene.triangles) == 0:
         z = np.zeros(0)
         return {"edge": z.astype(np.int32), "t": z.reshape(0, 2), "qi": z.astype(np.int32), "xy": z.reshape(0, 4),
@@ -65,31 +69,79 @@ def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=
     modes = line_modes(scene, tangent) if modes is None else np.ascontiguousarray(modes, dtype=np.uint8)
     edge, t, qi, xy, contour, stats, status = core("hidden_lines").hidden_lines(
         *mesh_arrays(scene), i32(scene.edges, 2), np.ascontiguousarray(scene.edge_face_start, dtype=np.int64),
-        i32(scene.edge_faces), modes, frame, dist, int(check_every))
+        i32(scene.edge_faces), modes, frame, dist, int(check_every), _tol(depth_tolerance))
     raise_for_status(status)
     return {"edge": edge, "t": t, "qi": qi, "xy": xy, "edge_is_contour": contour.astype(bool), "stats": stats}
 
 
-def direct_qi(scene: Scene, camera: Camera, points, exclude=None):
+def _tol(depth_tolerance):
+    return -1.0 if depth_tolerance is None else float(depth_tolerance)
+
+
+def direct_qi(scene: Scene, camera: Camera, points, exclude=None, depth_tolerance=None):
     """Direct ray count (the seeding count) at model points; exclude (P,K) faces carrying each point."""
     pts = f64(points, 3)
     ex = np.full((len(pts), 1), -1, np.int32) if exclude is None else i32(exclude, np.asarray(exclude).shape[1])
     frame, dist = frame_arrays(camera)
-    counts, status = core("qi_count").qi_count(*mesh_arrays(scene), frame, dist, pts, ex)
+    counts, status = core("qi_count").qi_count(*mesh_arrays(scene), frame, dist, pts, ex, _tol(depth_tolerance))
     raise_for_status(status)
     return counts
 
 
-def visible_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=16):
-    """dict layer -> (M,4) picture-frame segments, and dict layer -> attrs (edge, qi), and core stats."""
-    p = hidden_line_pieces(scene, camera, tangent=tangent, check_every=check_every)
+def covered_once(segs, tol):
+    """Mask of segments to keep so that collinear overlapping runs are drawn once (a box seen straight
+    from above has its bottom edges exactly under its top edges): on each supporting line, the parts
+    of a segment already covered by earlier ones are dropped, and a segment left with less than tol
+    of its length is dropped whole. Returns (segments, keep-index) with partly covered ones trimmed."""
+    segs = np.asarray(segs, float).reshape(-1, 4)
+    if len(segs) == 0:
+        return segs, np.zeros(0, int)
+    d = segs[:, 2:] - segs[:, :2]
+    L = np.linalg.norm(d, axis=1)
+    u = d / np.where(L > 0, L, 1)[:, None]
+    flip = (u[:, 0] < 0) | ((u[:, 0] == 0) & (u[:, 1] < 0))
+    u[flip] *= -1
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    c = np.einsum("ij,ij->i", n, segs[:, :2])
+    ang = np.arctan2(u[:, 1], u[:, 0])
+    key_a = np.round(ang / 1e-9).astype(np.int64)
+    key_c = np.round(c / tol).astype(np.int64)
+    s0 = np.einsum("ij,ij->i", u, segs[:, :2])
+    s1 = np.einsum("ij,ij->i", u, segs[:, 2:])
+    lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    out, idx = [], []
+    groups = {}
+    for i in range(len(segs)):
+        groups.setdefault((key_a[i], key_c[i]), []).append(i)
+    for members in groups.values():
+        if len(members) == 1:
+            out.append(segs[members[0]]); idx.append(members[0]); continue
+        members.sort(key=lambda i: lo[i])
+        reach = -np.inf
+        for i in members:
+            a, b = max(lo[i], reach), hi[i]
+            if b - a > tol:
+                p0 = segs[i, :2] + u[i] * (a - s0[i])
+                p1 = segs[i, :2] + u[i] * (b - s0[i])
+                out.append(np.concatenate([p0, p1])); idx.append(i)
+            reach = max(reach, b)
+    order = np.argsort(idx, kind="stable")
+    return np.asarray(out)[order], np.asarray(idx)[order]
+
+
+def visible_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=1, depth_tolerance=None):
+    """dict layer -> (M,4) picture-frame segments, and dict layer -> attrs (edge, qi), and core stats.
+    Collinear overlapping runs of one layer are drawn once (covered_once)."""
+    p = hidden_line_pieces(scene, camera, tangent=tangent, check_every=check_every, depth_tolerance=depth_tolerance)
     lines, attrs = {}, {}
     layers = [(LAYER_OUTLINE, p["qi"] == 0)]
     if hidden:
         layers += [(LAYER_HIDDEN, p["qi"] == 1), (LAYER_HIDDEN_DEEP, p["qi"] >= 2)]
+    tol = 1e-9 * max(1.0, 2.0 * scene.radius())
     for name, keep in layers:
-        lines[name] = p["xy"][keep]
-        attrs[name] = {"edge": p["edge"][keep], "qi": p["qi"][keep]}
+        segs, k = covered_once(p["xy"][keep], tol)
+        lines[name] = segs
+        attrs[name] = {"edge": p["edge"][keep][k], "qi": p["qi"][keep][k]}
     return lines, attrs, p["stats"]
 
 

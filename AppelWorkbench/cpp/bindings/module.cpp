@@ -172,7 +172,8 @@ nb::dict QiStatsDict(const appel::QiStats& s) {
 
 nb::tuple HiddenLines(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf, InArray<double> fn,
                       InArray<uint8_t> two, InArray<int32_t> edges, InArray<int64_t> efs, InArray<int32_t> ef,
-                      InArray<uint8_t> mode, InArray<double> frame, double distance, int check_every) {
+                      InArray<uint8_t> mode, InArray<double> frame, double distance, int check_every,
+                      double depth_tolerance) {
   appel::MeshInput m = QiMesh(v, t, tf, fn, two);
   RequireShape(edges, 2, 2, "edges");
   const size_t ne = edges.shape(0);
@@ -185,7 +186,7 @@ nb::tuple HiddenLines(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf
   appel::HiddenLineResult r;
   {
     nb::gil_scoped_release release;
-    r = appel::ComputeHiddenLines(m, li, fr, check_every);
+    r = appel::ComputeHiddenLines(m, li, fr, check_every, depth_tolerance);
   }
   const size_t np = r.pieceQi.size();
   return nb::make_tuple(ToNumpy(std::move(r.pieceEdge), {np}), ToNumpy(std::move(r.pieceT), {np, 2}),
@@ -195,7 +196,7 @@ nb::tuple HiddenLines(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf
 
 nb::tuple QiCount(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf, InArray<double> fn,
                   InArray<uint8_t> two, InArray<double> frame, double distance, InArray<double> points,
-                  InArray<int32_t> exclude) {
+                  InArray<int32_t> exclude, double depth_tolerance) {
   appel::MeshInput m = QiMesh(v, t, tf, fn, two);
   RequireShape(points, 2, 3, "points");
   RequireShape(exclude, 2, -1, "exclude");
@@ -207,7 +208,7 @@ nb::tuple QiCount(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf, In
   {
     nb::gil_scoped_release release;
     appel::ViewMesh vm;
-    st = vm.Build(m, fr);
+    st = vm.Build(m, fr, depth_tolerance);
     if (st == appel::Status::Ok)
       for (size_t i = 0; i < n; ++i) {
         const double* p = points.data() + 3 * i;
@@ -326,7 +327,8 @@ nb::tuple SectionSitesPy(InArray<int64_t> ivRow, InArray<double> ivU, InArray<in
 // [section: shadows] (shadow outlines)
 nb::tuple ShadowOutlines(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf, InArray<double> fn,
                          InArray<uint8_t> two, InArray<double> frame, double distance, InArray<double> light,
-                         bool is_point, InArray<double> center, bool exact, double segment_length) {
+                         bool is_point, InArray<double> center, bool exact, double segment_length,
+                         double depth_tolerance) {
   appel::MeshInput m = QiMesh(v, t, tf, fn, two);
   if (light.ndim() != 1 || light.shape(0) != 3 || center.ndim() != 1 || center.shape(0) != 3)
     throw nb::value_error("light and center: three numbers each");
@@ -336,7 +338,8 @@ nb::tuple ShadowOutlines(InArray<double> v, InArray<int32_t> t, InArray<int32_t>
   appel::ShadowResult r;
   {
     nb::gil_scoped_release release;
-    r = exact ? appel::ShadowOutlinesExact(m, eye, lf) : appel::ShadowOutlinesSegments(m, eye, lf, segment_length);
+    r = exact ? appel::ShadowOutlinesExact(m, eye, lf, depth_tolerance)
+              : appel::ShadowOutlinesSegments(m, eye, lf, segment_length, depth_tolerance);
   }
   const size_t n = r.receiver.size();
   nb::dict d;
@@ -386,10 +389,10 @@ NB_MODULE(_appel, m) {
   m.def("ray_scene", &MakeRayScene, "vertices"_a, "triangles"_a, "tri_face"_a, "Build a RayScene (SAH BVH).");
   // [section: defs qi]
   m.def("hidden_lines", &HiddenLines, "vertices"_a, "triangles"_a, "tri_face"_a, "face_normal"_a, "face_two_sided"_a,
-        "edges"_a, "edge_face_start"_a, "edge_faces"_a, "mode"_a, "frame"_a, "distance"_a, "check_every"_a,
+        "edges"_a, "edge_face_start"_a, "edge_faces"_a, "mode"_a, "frame"_a, "distance"_a, "check_every"_a, "depth_tolerance"_a,
         "QI pieces of material lines: (edge, t (M,2), qi, xy (M,4), edge_is_contour, stats, status).");
   m.def("qi_count", &QiCount, "vertices"_a, "triangles"_a, "tri_face"_a, "face_normal"_a, "face_two_sided"_a,
-        "frame"_a, "distance"_a, "points"_a, "exclude"_a, "Direct ray count of hiding faces at model points: (counts, status).");
+        "frame"_a, "distance"_a, "points"_a, "exclude"_a, "depth_tolerance"_a, "Direct ray count of hiding faces at model points: (counts, status).");
   // [section: defs sections]
   m.def("cut_sections", &CutSectionsPy, "vertices"_a, "loop_verts"_a, "loop_start"_a, "face_loop_start"_a,
         "face_normal"_a, "facing"_a, "lights"_a, "perspective"_a, "distance"_a, "spacing"_a, "row_first"_a,
@@ -400,7 +403,7 @@ NB_MODULE(_appel, m) {
         "Roster sites along the rows from the intervals: (xy, h, face, lit bytes, clip).");
   // [section: defs shadows]
   m.def("shadow_outlines", &ShadowOutlines, "vertices"_a, "triangles"_a, "tri_face"_a, "face_normal"_a,
-        "face_two_sided"_a, "frame"_a, "distance"_a, "light"_a, "is_point"_a, "center"_a, "exact"_a, "segment_length"_a,
+        "face_two_sided"_a, "frame"_a, "distance"_a, "light"_a, "is_point"_a, "center"_a, "exact"_a, "segment_length"_a, "depth_tolerance"_a,
         "Shadow outlines seen from the eye: (xy (M,4), model (M,6), receiver face, stats, status).");
   // [section: defs optimize]
   m.def("order_strokes", &OrderStrokesBinding, "ends"_a, "start_x"_a, "start_y"_a, "two_opt_passes"_a, "max_block"_a,

@@ -20,6 +20,12 @@ inline int OrientDisplacedPoint(const Point3& c0, const Point3& c1, double px, d
   return Sign(c1.x - c0.x);
 }
 
+/// Side of a point lying exactly on the line c0 -> c1 once displaced by eps*(1,0)+eps^2*(0,1).
+inline int DisplacedSide(const Point3& c0, const Point3& c1) {
+  const int o = Sign(c0.y - c1.y);
+  return o != 0 ? o : Sign(c1.x - c0.x);
+}
+
 /// Orientation of the fixed point w against the displaced line a' -> b' (same displacement).
 inline int OrientDisplacedLine(const Point3& a, const Point3& b, const Point3& w) {
   int o = Orient2d(a.x, a.y, b.x, b.y, w.x, w.y);
@@ -76,7 +82,7 @@ ViewFrame ViewFrame::FromLight(const Vector3& dirOrPos, bool isPoint, const Poin
   return f;
 }
 
-Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame) {
+Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double depthTolerance) {
   frame_ = frame;
   const size_t nv = mesh.nVertices, nt = mesh.nTriangles;
   sv_.assign(nv, Point3());
@@ -176,6 +182,11 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame) {
     cbox.push_back(b2);
   }
   contourGrid_.Build(cbox, 1.0);
+  Box2 all;
+  double zlo = 1e300, zhi = -1e300;
+  for (size_t i = 0; i < nv; ++i) if (used[i]) { all.Add(sv_[i].x, sv_[i].y); zlo = std::min(zlo, sv_[i].z); zhi = std::max(zhi, sv_[i].z); }
+  const double diag = nt ? std::sqrt((all.x1 - all.x0) * (all.x1 - all.x0) + (all.y1 - all.y0) * (all.y1 - all.y0) + (zhi - zlo) * (zhi - zlo)) : 0.0;
+  depthTol_ = depthTolerance >= 0 ? depthTolerance : kDepthTolerance * diag;
   return Status::Ok;
 }
 
@@ -233,8 +244,7 @@ int ViewMesh::CountHiding(const Point3& p, const int32_t* exclude, int nExclude)
     if (Excluded(triFace_[t], exclude, nExclude)) return;
     if (!InsideDisplaced(t, p.x, p.y)) return;
     // Strictly in front: p lies below the plane of the counter-clockwise triangle (Orient3d > 0).
-    const std::array<int32_t, 3>& v = tri_[t];
-    if (Orient3d(sv_[v[0]], sv_[v[1]], sv_[v[2]], p) > 0) ++count;
+    if (PlaneDepth(t, p.x, p.y) - p.z > depthTol_) ++count;
   });
   return count;
 }
@@ -247,6 +257,27 @@ void ViewMesh::TrianglesNear(const Box2& box, std::vector<int32_t>* out) {
   });
 }
 
+int ViewMesh::CountHidingOnLine(const Point3& a, const Point3& b, double t, const int32_t* exclude, int nExclude) {
+  const Point3 p = a + (b - a) * t;
+  Box2 q; q.Add(p.x, p.y);
+  int count = 0;
+  hidingGrid_.Query(q, [&](uint32_t k) {
+    const int32_t tr = hidingIds_[k];
+    const Box2& bx = triBox_[tr];
+    if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
+    if (Excluded(triFace_[tr], exclude, nExclude)) return;
+    const std::array<int32_t, 3>& v = tri_[tr];
+    for (int j = 0; j < 3; ++j) {
+      const Point3 &c0 = sv_[v[j]], &c1 = sv_[v[(j + 1) % 3]];
+      const bool collinear = Orient2d(c0.x, c0.y, c1.x, c1.y, a.x, a.y) == 0 && Orient2d(c0.x, c0.y, c1.x, c1.y, b.x, b.y) == 0;
+      const int o = collinear ? DisplacedSide(c0, c1) : OrientDisplacedPoint(c0, c1, p.x, p.y);
+      if (o <= 0) return;
+    }
+    if (PlaneDepth(tr, p.x, p.y) - p.z > depthTol_) ++count;
+  });
+  return count;
+}
+
 int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclude) {
   Box2 q; q.Add(p.x, p.y);
   int32_t best = -1;
@@ -257,20 +288,79 @@ int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclu
     if (p.x < b.x0 || p.x > b.x1 || p.y < b.y0 || p.y > b.y1) return;
     if (Excluded(triFace_[t], exclude, nExclude)) return;
     if (!InsideDisplaced(t, p.x, p.y)) return;
-    const std::array<int32_t, 3>& v = tri_[t];
-    if (Orient3d(sv_[v[0]], sv_[v[1]], sv_[v[2]], p) >= 0) return;  // not strictly behind p
     const double z = PlaneDepth(t, p.x, p.y);
+    if (!(z < p.z - depthTol_)) return;  // not behind p
     if (best < 0 || z > bestZ) { best = t; bestZ = z; }
   });
   return best;
+}
+
+bool ViewMesh::ClipToTriangle(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const {
+  const std::array<int32_t, 3>& v = tri_[t];
+  double l = *lo, h = *hi;
+  for (int k = 0; k < 3; ++k) {
+    const Point3 &p = sv_[v[k]], &q = sv_[v[(k + 1) % 3]];
+    const double ex = q.x - p.x, ey = q.y - p.y;
+    const double f0 = ex * (a.y - p.y) - ey * (a.x - p.x);
+    const double f1 = ex * (b.y - p.y) - ey * (b.x - p.x);
+    if (Orient2d(p.x, p.y, q.x, q.y, a.x, a.y) == 0 && Orient2d(p.x, p.y, q.x, q.y, b.x, b.y) == 0) {
+      if (DisplacedSide(p, q) <= 0) return false;  // collinear: the displacement rule decides
+      continue;
+    }
+    const double df = f1 - f0;  // f(t) = f0 + t df >= 0 inside
+    if (df == 0) { if (f0 <= 0) return false; continue; }
+    const double r = -f0 / df;
+    if (df > 0) l = std::max(l, r); else h = std::min(h, r);
+    if (!(l < h)) return false;
+  }
+  *lo = l; *hi = h;
+  return true;
+}
+
+std::vector<QiPiece> ViewMesh::Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude) {
+  std::vector<Event> events;
+  Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
+  hidingGrid_.Query(q, [&](uint32_t k) {
+    const int32_t t = hidingIds_[k];
+    if (!triBox_[t].Overlaps(q) || Excluded(triFace_[t], exclude, nExclude)) return;
+    double lo = 0, hi = 1;
+    if (!ClipToTriangle(t, a, b, &lo, &hi)) return;
+    auto diff = [&](double s) {
+      const Point3 p = a + (b - a) * s;
+      return PlaneDepth(t, p.x, p.y) - p.z - depthTol_;
+    };
+    const double d0 = diff(lo), d1 = diff(hi);
+    if (d0 <= 0 && d1 <= 0) return;
+    if (d0 > 0 && d1 <= 0) hi = lo + (hi - lo) * d0 / (d0 - d1);
+    else if (d0 <= 0 && d1 > 0) lo = lo + (hi - lo) * (-d0) / (d1 - d0);
+    if (!(lo < hi)) return;
+    events.push_back({lo, +1});
+    events.push_back({hi, -1});
+  });
+  std::sort(events.begin(), events.end(), [](const Event& x, const Event& y) { return x.t < y.t || (x.t == y.t && x.delta < y.delta); });
+  std::vector<QiPiece> pieces;
+  double t0 = 0;
+  int qi = 0;
+  for (const Event& e : events) {
+    if (e.t > t0) {
+      if (!pieces.empty() && pieces.back().qi == qi) pieces.back().t1 = e.t;
+      else pieces.push_back({t0, e.t, qi});
+      t0 = e.t;
+    }
+    qi += e.delta;
+  }
+  if (t0 < 1.0) {
+    if (!pieces.empty() && pieces.back().qi == qi) pieces.back().t1 = 1.0;
+    else pieces.push_back({t0, 1.0, qi});
+  }
+  return pieces;
 }
 
 std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude,
                                     int32_t va, int32_t vb, QiStats* stats) {
   std::vector<QiPiece> pieces;
   if (a.x == b.x && a.y == b.y) {
-    const Point3 m = (a + b) * 0.5;
-    pieces.push_back({0.0, 1.0, CountHiding(m, exclude, nExclude)});
+    pieces.push_back({0.0, 1.0, CountHiding((a + b) * 0.5, exclude, nExclude)});
     return pieces;
   }
   // Find where the line passes behind a contour line (Appel 1967): a crossing of the projections
@@ -287,19 +377,20 @@ std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int3
     if (oa == ob) return;
     const int o0 = OrientDisplacedLine(a, b, c0), o1 = OrientDisplacedLine(a, b, c1);
     if (o0 == o1) return;
-    // Depth: the contour is nearer the eye at the crossing iff Orient3d(a,b,c0,c1) agrees with the
-    // side of c1 against the line (eye at +infinity along z); coplanar = a tie = not in front.
-    const int d = Orient3d(a, b, c0, c1);
-    if (d == 0 || d != o1) return;
+    // Depth at the crossing: the contour must be nearer the eye by more than the depth tolerance.
+    const double ex = c1.x - c0.x, ey = c1.y - c0.y;
+    const double den = dx * ey - dy * ex;
+    double t = den != 0 ? ((c0.x - a.x) * ey - (c0.y - a.y) * ex) / den : 0.5;
+    double sc = den != 0 ? ((c0.x - a.x) * dy - (c0.y - a.y) * dx) / den : 0.5;
+    t = std::min(1.0, std::max(0.0, t));
+    sc = std::min(1.0, std::max(0.0, sc));
+    const double zc = c0.z + sc * (c1.z - c0.z), ze = a.z + t * (b.z - a.z);
+    if (!(zc - ze > depthTol_)) return;
     int weight = 0;
     for (uint32_t k = c.triBegin; k < c.triEnd; ++k)
       if (!Excluded(triFace_[contourTri_[k]], exclude, nExclude)) weight += contourSide_[k];
     if (weight == 0) return;
     // Sign from the side of the hiding surface: leaving side oa, entering the other (Appel Fig. 8).
-    const double ex = c1.x - c0.x, ey = c1.y - c0.y;
-    const double den = dx * ey - dy * ex;
-    double t = den != 0 ? ((c0.x - a.x) * ey - (c0.y - a.y) * ex) / den : 0.5;
-    t = std::min(1.0, std::max(0.0, t));
     events.push_back({t, -oa * weight});
   });
   std::sort(events.begin(), events.end(), [](const Event& x, const Event& y) { return x.t < y.t; });
@@ -319,8 +410,7 @@ std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int3
   for (size_t k = 1; k < raw.size(); ++k)
     if (raw[k].t1 - raw[k].t0 > raw[longest].t1 - raw[longest].t0) longest = k;
   const double tm = 0.5 * (raw[longest].t0 + raw[longest].t1);
-  const Point3 m = a + (b - a) * tm;
-  const int seed = CountHiding(m, exclude, nExclude) - raw[longest].qi;
+  const int seed = CountHidingOnLine(a, b, tm, exclude, nExclude) - raw[longest].qi;
   for (QiPiece& p : raw) {
     p.qi += seed;
     if (p.t1 <= p.t0) continue;
@@ -331,10 +421,10 @@ std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int3
 }
 
 HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& lines, const ViewFrame& frame,
-                                    int checkEvery) {
+                                    int checkEvery, double depthTolerance) {
   HiddenLineResult r;
   ViewMesh vm;
-  r.status = vm.Build(mesh, frame);
+  r.status = vm.Build(mesh, frame, depthTolerance);
   if (r.status != Status::Ok) return r;
   r.stats.contours = vm.contours().size();
   for (int32_t t = 0; t < static_cast<int32_t>(mesh.nTriangles); ++t) r.stats.hidingTriangles += vm.TriHiding(t);
@@ -361,22 +451,23 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
     bool bad = false;
     for (const QiPiece& p : pieces) {
       if (checkEvery <= 0 || (pieceCounter++ % checkEvery) != 0) continue;
-      const Point3 m = a + (b - a) * (0.5 * (p.t0 + p.t1));
       ++r.stats.checked;
-      if (vm.CountHiding(m, ex, nex) != p.qi) bad = true;
+      if (vm.CountHidingOnLine(a, b, 0.5 * (p.t0 + p.t1), ex, nex) != p.qi) bad = true;
     }
     if (bad) {
       ++r.stats.disagreements;
       ++r.stats.reseeded;
-      std::vector<QiPiece> fixed;
-      for (const QiPiece& p : pieces) {
-        const Point3 m = a + (b - a) * (0.5 * (p.t0 + p.t1));
-        const int qi = vm.CountHiding(m, ex, nex);
-        if (!fixed.empty() && fixed.back().qi == qi) fixed.back().t1 = p.t1;
-        else fixed.push_back({p.t0, p.t1, qi});
-      }
-      pieces.swap(fixed);
+      pieces = vm.Sweep(a, b, ex, nex);
     }
+    // Runs shorter than the depth tolerance are rounding noise at line ends: absorb them.
+    const double minT = vm.depthTolerance() * 10 / std::max(1e-300, std::hypot(b.x - a.x, b.y - a.y));
+    std::vector<QiPiece> clean;
+    for (const QiPiece& p : pieces) {
+      if (!clean.empty() && (p.t1 - p.t0 < minT || clean.back().qi == p.qi)) { clean.back().t1 = p.t1; continue; }
+      if (!clean.empty() && clean.back().t1 - clean.back().t0 < minT) { clean.back().qi = p.qi; clean.back().t1 = p.t1; continue; }
+      clean.push_back(p);
+    }
+    pieces.swap(clean);
     for (const QiPiece& p : pieces) {
       r.pieceEdge.push_back(static_cast<int32_t>(e));
       r.pieceT.push_back(p.t0);

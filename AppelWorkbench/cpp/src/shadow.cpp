@@ -7,26 +7,6 @@
 namespace appel {
 namespace {
 
-/// Parameter interval of the line p(t) = a + t (b - a) inside the projection of triangle t (float).
-bool ClipToTriangle(const ViewMesh& vm, int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) {
-  const std::vector<Point3>& sv = vm.screen();
-  const auto& v = vm.Tri(t);
-  double l = *lo, h = *hi;
-  for (int k = 0; k < 3; ++k) {
-    const Point3 &p = sv[v[k]], &q = sv[v[(k + 1) % 3]];
-    const double ex = q.x - p.x, ey = q.y - p.y;
-    const double f0 = ex * (a.y - p.y) - ey * (a.x - p.x);
-    const double f1 = ex * (b.y - p.y) - ey * (b.x - p.x);
-    const double df = f1 - f0;  // f(t) = f0 + t df >= 0 inside
-    if (df == 0) { if (f0 < 0) return false; continue; }
-    const double r = -f0 / df;
-    if (df > 0) l = std::max(l, r); else h = std::min(h, r);
-    if (l > h) return false;
-  }
-  *lo = l; *hi = h;
-  return true;
-}
-
 struct Emitter {
   const MeshInput& mesh;
   ViewMesh& eyeMesh;
@@ -54,11 +34,12 @@ struct Emitter {
 
 }  // namespace
 
-ShadowResult ShadowOutlinesExact(const MeshInput& mesh, const ViewFrame& eye, const ViewFrame& light) {
+ShadowResult ShadowOutlinesExact(const MeshInput& mesh, const ViewFrame& eye, const ViewFrame& light,
+                                 double depthTolerance) {
   ShadowResult out;
   ViewMesh lm, em;
-  if ((out.status = lm.Build(mesh, light)) != Status::Ok) return out;
-  if ((out.status = em.Build(mesh, eye)) != Status::Ok) return out;
+  if ((out.status = lm.Build(mesh, light, depthTolerance)) != Status::Ok) return out;
+  if ((out.status = em.Build(mesh, eye, depthTolerance)) != Status::Ok) return out;
   Emitter emit{mesh, em, out};
   const std::vector<Point3>& sv = lm.screen();
   std::vector<int32_t> faces, near;
@@ -77,7 +58,7 @@ ShadowResult ShadowOutlinesExact(const MeshInput& mesh, const ViewFrame& eye, co
       breaks.assign({piece.t0, piece.t1});
       for (int32_t t : near) {
         double lo = piece.t0, hi = piece.t1;
-        if (ClipToTriangle(lm, t, a, b, &lo, &hi)) { breaks.push_back(lo); breaks.push_back(hi); }
+        if (lm.ClipToTriangle(t, a, b, &lo, &hi)) { breaks.push_back(lo); breaks.push_back(hi); }
       }
       std::sort(breaks.begin(), breaks.end());
       breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
@@ -98,11 +79,11 @@ ShadowResult ShadowOutlinesExact(const MeshInput& mesh, const ViewFrame& eye, co
 }
 
 ShadowResult ShadowOutlinesSegments(const MeshInput& mesh, const ViewFrame& eye, const ViewFrame& light,
-                                    double segmentLength) {
+                                    double segmentLength, double depthTolerance) {
   ShadowResult out;
   ViewMesh lm, em;
-  if ((out.status = lm.Build(mesh, light)) != Status::Ok) return out;
-  if ((out.status = em.Build(mesh, eye)) != Status::Ok) return out;
+  if ((out.status = lm.Build(mesh, light, depthTolerance)) != Status::Ok) return out;
+  if ((out.status = em.Build(mesh, eye, depthTolerance)) != Status::Ok) return out;
   Emitter emit{mesh, em, out};
   std::vector<int32_t> faces;
   auto V = [&](int32_t i) { return Point3(mesh.vertices[3 * i], mesh.vertices[3 * i + 1], mesh.vertices[3 * i + 2]); };

@@ -10,8 +10,10 @@
 // Tie rule (documented in docs/hidden-lines.md): a walked line is displaced symbolically by
 // eps*(1,0) + eps^2*(0,1) in the picture plane (simulation of simplicity), so it never passes exactly
 // through a contour vertex and is never collinear with a contour: such a line is decided as if moved
-// a vanishing amount right (then up). Depth ties (a point on the hiding plane) are "not hidden": a
-// surface never hides the points lying on it. Faces that carry the walked line never hide it.
+// a vanishing amount right (then up). Depth is the one toleranced decision: a surface hides a point
+// only if it is nearer the eye by more than kDepthTolerance x the scene diagonal, so parts that touch
+// (coplanar faces of an assembly, equal only to rounding) never hide each other's lines. Faces that
+// carry the walked line never hide it.
 #pragma once
 #include <array>
 #include <cstdint>
@@ -22,6 +24,9 @@
 #include "appel/vecmath.h"
 
 namespace appel {
+
+/// Depth tolerance relative to the scene diagonal (OpenCASCADE's Precision::Confusion on a 1 m part).
+constexpr double kDepthTolerance = 1e-7;
 
 /// A viewpoint: picture frame (origin, x, y, z toward the eye) and eye distance (0 = orthographic).
 struct ViewFrame {
@@ -71,7 +76,8 @@ struct QiStats {
 /// grids over them.
 class ViewMesh {
  public:
-  Status Build(const MeshInput& mesh, const ViewFrame& frame);
+  /// depthTolerance < 0: kDepthTolerance x the scene diagonal; else that many screen units.
+  Status Build(const MeshInput& mesh, const ViewFrame& frame, double depthTolerance = -1);
 
   /// QI along the segment a-b (screen points). `exclude` lists faces that carry the segment (they never
   /// hide it); contours sharing vertex va or vb (ids, -1 = none) meet the line only at its ends and are
@@ -79,9 +85,22 @@ class ViewMesh {
   std::vector<QiPiece> Walk(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude,
                             int32_t va, int32_t vb, QiStats* stats);
 
+  /// QI along a-b by a sweep over every hiding triangle its projection meets (no propagation): each
+  /// triangle hides the parameter interval where the line is inside its projection and behind it, so
+  /// lines that pierce or touch surfaces (assemblies) come out right. The fallback when a check fails.
+  std::vector<QiPiece> Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude);
+
+  /// Parameter interval [lo, hi] of p(t) = a + t (b - a) inside the projection of triangle t (float).
+  bool ClipToTriangle(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const;
+
   /// Direct ray count at a screen point: hiding triangles strictly in front whose projection contains
   /// the (symbolically displaced) point, faces in `exclude` left out (Appel's seeding count).
   int CountHiding(const Point3& p, const int32_t* exclude, int nExclude);
+
+  /// Direct ray count at the point a + t (b - a) of the line a-b, deciding a triangle edge collinear
+  /// with the line by the line's symbolic displacement (not by the rounded point), so a line lying
+  /// exactly under a contour is counted the same way as the walk propagates it.
+  int CountHidingOnLine(const Point3& a, const Point3& b, double t, const int32_t* exclude, int nExclude);
 
   /// Nearest triangle strictly behind p along the view ray (any orientation), faces in `exclude` left
   /// out; -1 if none. Used for "the next surface behind" from a light (Appel Fig. 7).
@@ -94,6 +113,7 @@ class ViewMesh {
   double PlaneDepth(int32_t t, double x, double y) const;
 
   const ViewFrame& frame() const { return frame_; }
+  double depthTolerance() const { return depthTol_; }
   const std::vector<Point3>& screen() const { return sv_; }
   const std::vector<ContourEdge>& contours() const { return contours_; }
   int32_t TriFace(int32_t t) const { return triFace_[t]; }
@@ -131,7 +151,7 @@ class ViewMesh {
   std::vector<uint64_t> edgeKey_;
   std::vector<uint32_t> edgeTriStart_;
   std::vector<int32_t> edgeTri_;
-  std::vector<uint32_t> epochFace_;
+  double depthTol_ = 0;
 };
 
 /// Material lines to walk: scene edges (vertex pairs), the faces each lies on, and a mode per edge
@@ -158,6 +178,6 @@ struct HiddenLineResult {
 /// `checkEvery`: re-check every k-th piece (1 = all, 0 = none) by a direct ray count; a disagreement
 /// is counted and the line re-seeded piece by piece.
 HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& lines, const ViewFrame& frame,
-                                    int checkEvery);
+                                    int checkEvery, double depthTolerance = -1);
 
 }  // namespace appel

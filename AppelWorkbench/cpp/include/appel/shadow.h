@@ -19,10 +19,11 @@ struct ShadowResult {
 /// Exact: project each shadow-casting line (contour seen from the light) that the light sees (QI 0
 /// from the light) onto the nearest surface behind it, split where that surface changes, keep it on
 /// faces lit from the receiving side, then keep the runs the eye sees (QI 0 from the eye).
-ShadowResult ShadowOutlinesExact(const MeshInput& mesh, const ViewFrame& eye, const ViewFrame& light);
+ShadowResult ShadowOutlinesExact(const MeshInput& mesh, const ViewFrame& eye, const ViewFrame& light,
+                                 double depthTolerance = -1);
 
 /// The paper's segment-by-segment method (Fig. 7, steps 1-6) with segments of `segmentLength` model units.
 ShadowResult ShadowOutlinesSegments(const MeshInput& mesh, const ViewFrame& eye, const ViewFrame& light,
-                                    double segmentLength);
+                                    double segmentLength, double depthTolerance = -1);
 
 }  // namespace appel
