@@ -129,6 +129,14 @@ def covered_once(segs, tol):
     return np.asarray(out)[order], np.asarray(idx)[order]
 
 
+def screen_points(camera: Camera, points):
+    """The screen-space coordinates the core decides on (view coordinates; perspective mapped
+    projectively so the eye goes to +infinity), computed by the core itself."""
+    frame, dist = frame_arrays(camera)
+    xyz, ok = core("qi_screen").qi_screen(f64(points, 3), frame, dist)
+    return xyz, ok.astype(bool)
+
+
 def visible_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=1, depth_tolerance=None):
     """dict layer -> (M,4) picture-frame segments, and dict layer -> attrs (edge, qi), and core stats.
     Collinear overlapping runs of one layer are drawn once (covered_once)."""

@@ -194,6 +194,20 @@ nb::tuple HiddenLines(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf
                         ToNumpy(std::move(r.edgeIsContour), {ne}), QiStatsDict(r.stats), static_cast<int>(r.status));
 }
 
+nb::tuple QiScreen(InArray<double> v, InArray<double> frame, double distance) {
+  RequireShape(v, 2, 3, "vertices");
+  const appel::ViewFrame fr = QiFrame(frame, distance);
+  const size_t n = v.shape(0);
+  std::vector<double> out(3 * n);
+  std::vector<uint8_t> ok(n);
+  for (size_t i = 0; i < n; ++i) {
+    appel::Point3 s;
+    ok[i] = fr.ToScreen(appel::Point3(v.data()[3 * i], v.data()[3 * i + 1], v.data()[3 * i + 2]), &s);
+    out[3 * i] = s.x; out[3 * i + 1] = s.y; out[3 * i + 2] = s.z;
+  }
+  return nb::make_tuple(ToNumpy(std::move(out), {n, 3}), ToNumpy(std::move(ok), {n}));
+}
+
 nb::tuple QiCount(InArray<double> v, InArray<int32_t> t, InArray<int32_t> tf, InArray<double> fn,
                   InArray<uint8_t> two, InArray<double> frame, double distance, InArray<double> points,
                   InArray<int32_t> exclude, double depth_tolerance) {
@@ -391,6 +405,8 @@ NB_MODULE(_appel, m) {
   m.def("hidden_lines", &HiddenLines, "vertices"_a, "triangles"_a, "tri_face"_a, "face_normal"_a, "face_two_sided"_a,
         "edges"_a, "edge_face_start"_a, "edge_faces"_a, "mode"_a, "frame"_a, "distance"_a, "check_every"_a, "depth_tolerance"_a,
         "QI pieces of material lines: (edge, t (M,2), qi, xy (M,4), edge_is_contour, stats, status).");
+  m.def("qi_screen", &QiScreen, "vertices"_a, "frame"_a, "distance"_a,
+        "Screen-space coordinates the QI core decides on: (xyz (N,3), in_front (N,)).");
   m.def("qi_count", &QiCount, "vertices"_a, "triangles"_a, "tri_face"_a, "face_normal"_a, "face_two_sided"_a,
         "frame"_a, "distance"_a, "points"_a, "exclude"_a, "depth_tolerance"_a, "Direct ray count of hiding faces at model points: (counts, status).");
   // [section: defs sections]

@@ -186,6 +186,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   double zlo = 1e300, zhi = -1e300;
   for (size_t i = 0; i < nv; ++i) if (used[i]) { all.Add(sv_[i].x, sv_[i].y); zlo = std::min(zlo, sv_[i].z); zhi = std::max(zhi, sv_[i].z); }
   const double diag = nt ? std::sqrt((all.x1 - all.x0) * (all.x1 - all.x0) + (all.y1 - all.y0) * (all.y1 - all.y0) + (zhi - zlo) * (zhi - zlo)) : 0.0;
+  sceneSize_ = diag;
   depthTol_ = depthTolerance >= 0 ? depthTolerance : kDepthTolerance * diag;
   return Status::Ok;
 }
@@ -459,8 +460,8 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
       ++r.stats.reseeded;
       pieces = vm.Sweep(a, b, ex, nex);
     }
-    // Runs shorter than the depth tolerance are rounding noise at line ends: absorb them.
-    const double minT = vm.depthTolerance() * 10 / std::max(1e-300, std::hypot(b.x - a.x, b.y - a.y));
+    // Runs shorter than 1e-6 of the scene are rounding noise at line ends: absorb them.
+    const double minT = 1e-6 * vm.sceneSize() / std::max(1e-300, std::hypot(b.x - a.x, b.y - a.y));
     std::vector<QiPiece> clean;
     for (const QiPiece& p : pieces) {
       if (!clean.empty() && (p.t1 - p.t0 < minT || clean.back().qi == p.qi)) { clean.back().t1 = p.t1; continue; }

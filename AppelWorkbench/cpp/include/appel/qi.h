@@ -114,6 +114,7 @@ class ViewMesh {
 
   const ViewFrame& frame() const { return frame_; }
   double depthTolerance() const { return depthTol_; }
+  double sceneSize() const { return sceneSize_; }
   const std::vector<Point3>& screen() const { return sv_; }
   const std::vector<ContourEdge>& contours() const { return contours_; }
   int32_t TriFace(int32_t t) const { return triFace_[t]; }
@@ -151,7 +152,7 @@ class ViewMesh {
   std::vector<uint64_t> edgeKey_;
   std::vector<uint32_t> edgeTriStart_;
   std::vector<int32_t> edgeTri_;
-  double depthTol_ = 0;
+  double depthTol_ = 0, sceneSize_ = 0;
 };
 
 /// Material lines to walk: scene edges (vertex pairs), the faces each lies on, and a mode per edge
