@@ -21,13 +21,10 @@ from .tone import ToneSettings
 # Method name -> module (relative to engine) holding run(ctx). Each issue adds its row.
 METHODS = {
     "wireframe": ".wireframe",
-<<<<<<< HEAD
     "points": ".points",
     "light-rays": ".lightrays",
     "cutting-planes": ".sections",
-=======
     "lines": ".visibility",
->>>>>>> e2bf278 (qi: exact quantitative invisibility core (screen-space exact predicates, SoS tie rule, contour grid), shadow outlines (exact and Appel Fig. 7 segments), engine facades, method lines)
 }
 
 
