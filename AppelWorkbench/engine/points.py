@@ -58,16 +58,20 @@ def outline_lines(ctx, rays: RayScene):
     except ImportError:
         visible_lines = None
     if visible_lines is not None and ctx.effect_on("hidden_lines"):
-        layers = visible_lines(scene, camera)
-        seg = layers.get(LAYER_OUTLINE)
-        ctx.lines[LAYER_OUTLINE] = np.zeros((0, 4)) if seg is None else np.asarray(seg, float).reshape(-1, 4)
-        if st.hidden_lines and ctx.effect_on("hidden_layer"):
-            ctx.lines.update({k: v for k, v in layers.items() if k.startswith(LAYER_HIDDEN)})
+        hidden = bool(st.hidden_lines) and ctx.effect_on("hidden_layer")
+        layers = visible_lines(scene, camera, hidden=hidden, tangent=st.tangent_edges)
+        for name, seg in layers.items():
+            if name == LAYER_OUTLINE or hidden:
+                ctx.lines[name] = np.asarray(seg, float).reshape(-1, 4)
         ctx.notes.append("outline: exact hidden lines (QI)")
         return
     ids = scene.drawn_edges(tangent=st.tangent_edges)
     if not ctx.effect_on("hidden_lines"):
         # The planner proved back-face culling exact (docs/effects.md): no eye ray along the edges.
+        # Smooth edges that are contours in this view (a sphere's outline) are drawn as well.
+        if visible_lines is not None:
+            from .visibility import smooth_contour_edges
+            ids = np.union1d(ids, smooth_contour_edges(scene, camera, st.tangent_edges))
         front = front_facing_edges(scene, camera, ids)
         seg, kept = edge_segments(scene, camera, front)
         ctx.lines[LAYER_OUTLINE] = seg

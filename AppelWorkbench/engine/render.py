@@ -42,6 +42,7 @@ class RenderSettings:
     tangent_edges: bool = False         # draw tangent edges (fillet meets plane)
     shadow_outlines: str | None = "exact"   # "exact", "segments" or None
     segment_length: float = 0.005       # Appel's outline segment, model units
+    depth_tolerance: float | None = None  # hidden lines: how much nearer a surface must be to hide (mm)
     light_rays: int = 1000              # rays of the random light-ray experiment
     threads: int = 2
     force: tuple = ()

@@ -15,7 +15,7 @@ import numpy as np
 from .core import core, f64, i32
 from .drawing import LAYER_HIDDEN, LAYER_HIDDEN_DEEP, LAYER_OUTLINE
 from .errors import InputError, InternalError
-from .scene import EDGE_BOUNDARY, EDGE_SHARP, EDGE_TANGENT, Camera, Scene
+from .scene import EDGE_BOUNDARY, EDGE_SHARP, EDGE_SMOOTH, EDGE_TANGENT, Camera, Scene
 
 # Line modes for the core: 0 never, 1 always, 2 only where it is a contour line.
 MODE_NEVER, MODE_ALWAYS, MODE_CONTOUR = 0, 1, 2
@@ -52,6 +52,25 @@ def line_modes(scene: Scene, tangent=False):
     if tangent:
         mode[cls == EDGE_TANGENT] = MODE_ALWAYS
     return mode
+
+
+def smooth_contour_edges(scene: Scene, camera: Camera, tangent=False):
+    """Edges not drawn for themselves (smooth; tangent unless asked) that are contour lines in this
+    view: one adjacent face turned to the eye and one away (a cylinder's outline). Float test, for
+    the planner's no-hidden-line path; the core decides the same exactly."""
+    cls = scene.edge_class
+    cand = (cls == EDGE_SMOOTH) | ((cls == EDGE_TANGENT) & (not tangent))
+    two = np.diff(scene.edge_face_start) == 2
+    ids = np.nonzero(cand & two)[0]
+    if len(ids) == 0:
+        return ids
+    f0 = scene.edge_faces[scene.edge_face_start[ids]]
+    f1 = scene.edge_faces[scene.edge_face_start[ids] + 1]
+    mid = scene.vertices[scene.edges[ids]].mean(axis=1)
+    to_eye = np.asarray(camera.view_dir)[None, :] if camera.distance is None else camera.eye[None, :] - mid
+    s0 = np.einsum("ij,ij->i", scene.face_normal[f0], to_eye) > 0
+    s1 = np.einsum("ij,ij->i", scene.face_normal[f1], to_eye) > 0
+    return ids[s0 != s1]
 
 
 def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=1, modes=None, depth_tolerance=None):
@@ -138,7 +157,13 @@ def screen_points(camera: Camera, points):
 
 
 def visible_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=1, depth_tolerance=None):
-    """dict layer -> (M,4) picture-frame segments, and dict layer -> attrs (edge, qi), and core stats.
+    """dict layer -> (M,4) picture-frame segments: LAYER_OUTLINE (QI 0), and with hidden also
+    LAYER_HIDDEN (QI 1) and LAYER_HIDDEN_DEEP (QI >= 2). The contract other methods use."""
+    return layered_lines(scene, camera, hidden, tangent, check_every, depth_tolerance)[0]
+
+
+def layered_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=1, depth_tolerance=None):
+    """(dict layer -> (M,4) segments, dict layer -> attrs {edge, qi}, core stats).
     Collinear overlapping runs of one layer are drawn once (covered_once)."""
     p = hidden_line_pieces(scene, camera, tangent=tangent, check_every=check_every, depth_tolerance=depth_tolerance)
     lines, attrs = {}, {}
@@ -158,7 +183,8 @@ def run(ctx):
     st = ctx.settings
     with ctx.timed("hidden_lines"):
         hidden = bool(st.hidden_lines) and ctx.effect_on("hidden_lines") and ctx.effect_on("hidden_layer")
-        lines, attrs, stats = visible_lines(ctx.scene, ctx.camera, hidden=hidden, tangent=st.tangent_edges)
+        lines, attrs, stats = layered_lines(ctx.scene, ctx.camera, hidden=hidden, tangent=st.tangent_edges,
+                                            depth_tolerance=st.depth_tolerance)
     ctx.lines.update(lines)
     ctx.line_attrs.update(attrs)
     if stats.get("disagreements"):
@@ -170,4 +196,5 @@ def run(ctx):
             use = [L for i, L in enumerate(ctx.lights) if ctx.effect_on("shadow_outlines", light=i)]
             if use:
                 ctx.lines[LAYER_SHADOW] = shadow_outlines(ctx.scene, ctx.camera, use, method=st.shadow_outlines,
-                                                          segment_length=st.segment_length)
+                                                          segment_length=st.segment_length,
+                                                          depth_tolerance=st.depth_tolerance)

@@ -223,7 +223,8 @@ def _canon(seg):
     seg = np.asarray(seg, float).reshape(-1, 4)
     swap = (seg[:, 0] > seg[:, 2]) | ((seg[:, 0] == seg[:, 2]) & (seg[:, 1] > seg[:, 3]))
     seg = np.where(swap[:, None], seg[:, [2, 3, 0, 1]], seg)
-    return seg[np.lexsort(seg.T[::-1])]
+    key = np.round(seg, 9)  # order by rounded ends: two computations of one line differ in the last bit
+    return seg[np.lexsort(key.T[::-1])]
 
 
 def drawing_difference(a, b, ignore_layers=(), compare_clip=True):
@@ -281,8 +282,10 @@ def test_forcing_a_skipped_effect_on_gives_the_same_drawing(name, effect, light,
         assert dh <= 1e-9 and layers == [], (dh, layers)
     elif kind == "bound":
         # Cutting planes clip symbol arms at every interval end; a dropped light's shadow edges are no
-        # longer interval ends, so only the sizes are bounded there (docs/effects.md).
-        dh, layers = drawing_difference(base, forced, compare_clip=effect != "extra_lights")
+        # longer interval ends, so only the sizes are bounded there (docs/effects.md). A light forced
+        # on also brings its own shadow outlines (drawn once engine/shadows.py landed).
+        ignore = ("shadow_outline",) if effect == "extra_lights" else ()
+        dh, layers = drawing_difference(base, forced, compare_clip=effect != "extra_lights", ignore_layers=ignore)
         bound = 0.5 * step if effect == "falloff" else step
         assert dh < bound and layers == [], (dh, bound, layers)
     else:   # judgement: shadow outlines dispensed at dense spacing; only their layer may differ

@@ -28,7 +28,7 @@ def runs_of(scene, pieces, a, b):
 
 def test_unit_cube_from_111_shows_nine_visible_and_three_hidden_edges_with_qi_1():
     for cam in (Camera.orthographic((1, 1, 1)), Camera.perspective((4, 4, 4), (0.5, 0.5, 0.5))):
-        lines, attrs, stats = visibility.visible_lines(primitives.box(), cam)
+        lines, attrs, stats = visibility.layered_lines(primitives.box(), cam)
         assert len(lines[LAYER_OUTLINE]) == 9
         assert len(lines[LAYER_HIDDEN]) == 3
         assert len(lines[LAYER_HIDDEN_DEEP]) == 0
@@ -120,7 +120,7 @@ def test_smooth_edges_are_drawn_only_where_they_are_contours():
 
 
 def test_collinear_overlaps_are_drawn_once():
-    lines, _, _ = visibility.visible_lines(primitives.box(), Camera.orthographic((0, 0, 1), up=(0, 1, 0)))
+    lines, _, _ = visibility.layered_lines(primitives.box(), Camera.orthographic((0, 0, 1), up=(0, 1, 0)))
     vis = lines[LAYER_OUTLINE]
     assert len(vis) == 4
     assert np.linalg.norm(vis[:, 2:] - vis[:, :2], axis=1).sum() == pytest.approx(4.0)
