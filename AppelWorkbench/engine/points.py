@@ -58,11 +58,14 @@ def outline_lines(ctx, rays: RayScene):
     except ImportError:
         visible_lines = None
     if visible_lines is not None and ctx.effect_on("hidden_lines"):
+        from .visibility import layered_lines
         hidden = bool(st.hidden_lines) and ctx.effect_on("hidden_layer")
-        layers = visible_lines(scene, camera, hidden=hidden, tangent=st.tangent_edges)
+        layers, attrs, _ = layered_lines(scene, camera, hidden=hidden, tangent=st.tangent_edges,
+                                         depth_tolerance=st.depth_tolerance)
         for name, seg in layers.items():
             if name == LAYER_OUTLINE or hidden:
                 ctx.lines[name] = np.asarray(seg, float).reshape(-1, 4)
+                ctx.line_attrs[name] = attrs[name]
         ctx.notes.append("outline: exact hidden lines (QI)")
         return
     ids = scene.drawn_edges(tangent=st.tangent_edges)

@@ -164,9 +164,10 @@ def test_eye_ray_hits_project_back_to_their_spots_in_perspective_and_orthographi
 def test_unit_cube_from_111_draws_exactly_its_9_visible_edges_in_full():
     scene = primitives.box()
     cam = Camera.orthographic((1, 1, 1))
-    # Forced on: the eye-ray outline (the planner would prove back-face culling exact for one box).
+    # Forced on: the hidden-line outline (exact QI lines once engine/visibility.py is present, else
+    # eye rays; the planner would prove back-face culling exact for one box).
     r = _render(scene, cam, [Light(direction=(0.3, 0.4, 1))], 0.02, force=("hidden_lines",))
-    assert any("from eye rays" in n for n in r.notes)
+    assert any("from eye rays" in n or "exact hidden lines (QI)" in n for n in r.notes)
     edges = r.line_attrs["outline"]["edge"]
     assert len(set(edges.tolist())) == 9
     hidden_corner = 0   # the corner at the origin: its three edges are hidden
