@@ -143,7 +143,7 @@ class EndpointGrid {
 
 inline double Dist(const double* a, const double* b) { return std::hypot(a[0] - b[0], a[1] - b[1]); }
 
-/// 2-opt on an open path of reversible strokes: reversing block i+1..j replaces the links
+/// 2-opt and Or-opt on an open path of reversible strokes. 2-opt: reversing block i+1..j replaces the links
 /// (exit_i, entry_{i+1}) and (exit_j, entry_{j+1}) by (exit_i, exit_j) and (entry_{i+1}, entry_{j+1}).
 /// Candidate links come from the K nearest endpoints of each endpoint (neighbour lists).
 int64_t TwoOpt(const double* ends, int64_t n, const double* home, PathOrder& p, int passes, int64_t maxBlock) {
@@ -183,6 +183,58 @@ int64_t TwoOpt(const double* ends, int64_t n, const double* home, PathOrder& p, 
     }
     return true;
   };
+  // Or-opt: take the stroke at position i out and put it between q and q+1 (either way round) when that
+  // saves travel; candidate places come from the neighbour lists of its two ends.
+  auto dist = [&](const double* a, const double* b) { return Dist(a, b); };
+  auto tryRelocate = [&](int64_t i) -> bool {
+    const double* a = pt(entryE(i));
+    const double* b = pt(exitE(i));
+    const double* prev = exitP(i - 1);
+    const bool hasNext = i + 1 < n;
+    const double* next = hasNext ? pt(entryE(i + 1)) : nullptr;
+    const double removeGain = dist(prev, a) + (hasNext ? dist(b, next) - dist(prev, next) : 0.0);
+    if (removeGain <= 1e-9) return false;
+    double bestGain = 1e-9;
+    int64_t bestQ = -2;
+    bool bestFlip = false;
+    for (int side = 0; side < 2; ++side) {
+      const int64_t e = side == 0 ? entryE(i) : exitE(i);
+      for (int k = 0; k < K; ++k) {
+        const int32_t f = nbr[e * K + k];
+        if (f < 0) break;
+        const int64_t q0 = pos[f / 2];
+        // f is an exit: insert after q0; f is an entry: insert before q0 (after q0 - 1).
+        const int64_t q = (f == exitE(q0)) ? q0 : q0 - 1;
+        if (q == i || q == i - 1 || q < -1 || std::abs(q - i) > maxBlock) continue;
+        const double* left = exitP(q);
+        const bool hasRight = q + 1 < n;
+        const double* right = hasRight ? pt(entryE(q + 1)) : nullptr;
+        const double base = hasRight ? dist(left, right) : 0.0;
+        const double keep = dist(left, a) + (hasRight ? dist(b, right) : 0.0) - base;
+        const double flip = dist(left, b) + (hasRight ? dist(a, right) : 0.0) - base;
+        if (removeGain - keep > bestGain) { bestGain = removeGain - keep; bestQ = q; bestFlip = false; }
+        if (removeGain - flip > bestGain) { bestGain = removeGain - flip; bestQ = q; bestFlip = true; }
+      }
+    }
+    if (bestQ < -1) return false;
+    // Move position i to just after bestQ by rotating the range between them.
+    const int32_t s = seq[i];
+    const uint8_t r = static_cast<uint8_t>(rev[i] ^ (bestFlip ? 1 : 0));
+    int64_t lo, hi, dest;
+    if (bestQ > i) {
+      std::rotate(seq.begin() + i, seq.begin() + i + 1, seq.begin() + bestQ + 1);
+      std::rotate(rev.begin() + i, rev.begin() + i + 1, rev.begin() + bestQ + 1);
+      lo = i; hi = bestQ; dest = bestQ;
+    } else {
+      std::rotate(seq.begin() + bestQ + 1, seq.begin() + i, seq.begin() + i + 1);
+      std::rotate(rev.begin() + bestQ + 1, rev.begin() + i, rev.begin() + i + 1);
+      lo = bestQ + 1; hi = i; dest = bestQ + 1;
+    }
+    seq[dest] = s;
+    rev[dest] = r;
+    for (int64_t q = lo; q <= hi; ++q) pos[seq[q]] = q;
+    return true;
+  };
   int64_t moves = 0;
   for (int pass = 0; pass < passes; ++pass) {
     int64_t improved = 0;
@@ -206,6 +258,8 @@ int64_t TwoOpt(const double* ends, int64_t n, const double* home, PathOrder& p, 
         if (f == entryE(q) && tryMove(i, q - 1)) { ++improved; break; }
       }
     }
+    for (int64_t i = 0; i < n; ++i)
+      if (tryRelocate(i)) ++improved;
     moves += improved;
     if (improved == 0) break;
   }
