@@ -82,12 +82,12 @@ def rendered(kind):
     return [p for layer in d.layers.values() for p in layer.polylines], method
 
 
-def ours(polys, passes):
+def ours(polys, settings):
     """Median time of 3 runs and the result of the last."""
     times, cpu = [], []
     for _ in range(3):
         t0, c0 = time.perf_counter(), time.process_time()
-        res = optimize(polys, OptimizeSettings(two_opt_passes=passes))
+        res = optimize(polys, settings)
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
     after = path_stats(Strokes.from_polylines(res.polylines), from_start=False)
@@ -122,10 +122,11 @@ def main():
         except Exception as e:                     # FreeCAD missing or the model fails: say so in the results
             polys, how = None, f"not rendered: {type(e).__name__}: {e}"
         drawings.append((f"{kind} halftone", polys, how))
+    drawings.append(("synthetic 2k", synthetic(2_000), "plus signs, staggered roster"))
     drawings.append(("synthetic 20k", synthetic(20_000), "plus signs, staggered roster"))
     if not args.quick:
         drawings.append(("synthetic 200k", synthetic(200_000), "plus signs, staggered roster"))
-    out = {"machine": os.uname().nodename, "cpu_count": os.cpu_count(), "when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    out = {"load_average": os.getloadavg(), "machine": os.uname().nodename, "cpu_count": os.cpu_count(), "when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
            "drawings": []}
     for name, polys, how in drawings:
         if not polys:
@@ -134,16 +135,19 @@ def main():
             continue
         before = path_stats(Strokes.from_polylines(polys), from_start=False)
         row = {"name": name, "source": how, "strokes": len(polys), "pen_up_before": before.pen_up_mm,
-               "ours_greedy": ours(polys, 0), "ours_2opt": ours(polys, OptimizeSettings.two_opt_passes)}
+               "ours_greedy": ours(polys, OptimizeSettings(two_opt_passes=0)),
+               "ours_default": ours(polys, OptimizeSettings()),
+               "ours_2opt": ours(polys, OptimizeSettings(two_opt_max_strokes=None))}
         vp = vpype_runs(polys, merge=len(polys) <= 50_000, two_opt=len(polys) <= 5_000)
         row["vpype_version"] = vp["vpype"]
         for r in vp["runs"]:
             row["vpype " + r["pipeline"].replace("--tolerance 0.001 ", "").replace(" --passes 250", "")] = r
         ls = row["vpype linesort"]
-        row["ratio_pen_up_ours_vs_linesort"] = row["ours_2opt"]["pen_up"] / ls["pen_up"] if ls["pen_up"] else None
-        row["cpu_speedup_vs_linesort"] = ls["cpu_seconds"] / row["ours_2opt"]["cpu_seconds"]
+        row["ratio_pen_up_ours_default_vs_linesort"] = row["ours_default"]["pen_up"] / ls["pen_up"]
+        row["cpu_speedup_ours_default_vs_linesort"] = ls["cpu_seconds"] / row["ours_default"]["cpu_seconds"]
         out["drawings"].append(row)
-        print(f"{name}: {len(polys)} strokes, pen-up {before.pen_up_mm:.0f} -> ours {row['ours_2opt']['pen_up']:.0f} "
+        print(f"{name}: {len(polys)} strokes, pen-up {before.pen_up_mm:.0f} -> ours default {row['ours_default']['pen_up']:.0f} "
+              f"({row['ours_default']['cpu_seconds']:.2f} s CPU), with 2-opt {row['ours_2opt']['pen_up']:.0f} "
               f"({row['ours_2opt']['cpu_seconds']:.2f} s CPU; greedy {row['ours_greedy']['pen_up']:.0f} in "
               f"{row['ours_greedy']['cpu_seconds']:.2f} s) vs vpype linesort {ls['pen_up']:.0f} "
               f"({ls['cpu_seconds']:.2f} s CPU)"

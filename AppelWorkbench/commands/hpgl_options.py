@@ -17,4 +17,5 @@ def add_hpgl_arguments(p):
     g.add_argument("--rotate", type=int, choices=(0, 90, 180, 270), help="turn the drawing on the paper (degrees)")
     g.add_argument("--place", choices=("center", "origin"), help="centre the page on the paper (default) or put "
                    "its corner on the plotter's origin")
-    g.add_argument("--two-opt", type=int, metavar="PASSES", help="2-opt passes after nearest-neighbour (default 1)")
+    g.add_argument("--two-opt", type=int, metavar="PASSES", help="2-opt/Or-opt passes after nearest neighbour (default 1, skipped above 100,000 "
+                   "strokes unless given)")

@@ -24,7 +24,7 @@ def add_arguments(p):
 def main(args):
     from ..engine.errors import InputError
     from ..output.devices import load_device
-    from ..output.plotter import SendSettings, check_fits, journal_path_for, send_hpgl
+    from ..output.plotter import Journal, SendSettings, check_fits, journal_path_for, send_hpgl
 
     device = load_device(args.device)
     if not os.path.isfile(args.file):
@@ -33,7 +33,7 @@ def main(args):
         text = fh.read()
     check_fits(text, device, args.paper)
     journal = args.journal or journal_path_for(args.file)
-    if not args.resume and os.path.exists(journal):
+    if not args.resume and Journal.confirmed_in(journal) > 0:
         raise InputError(f"an unfinished plot of {args.file} left {journal}; continue it with --resume, "
                          "or delete the journal to start over")
     if not 0.05 <= args.throttle <= 1.0:

@@ -23,6 +23,8 @@ class OptimizeSettings:
     order: bool = True
     two_opt_passes: int = 1        # 0 = greedy nearest neighbour only
     max_block: int = 5000          # longest block a 2-opt move may reverse (bounds the work per move)
+    two_opt_max_strokes: int | None = 100_000   # above this many strokes the 2-opt/Or-opt pass is skipped
+                                                # (greedy alone: 200,000 strokes in under 2 s); None: always
     tolerance_mm: float = DEFAULT_TOLERANCE_MM
     start: tuple = (0.0, 0.0)      # where the pen starts (page mm)
 
@@ -241,8 +243,10 @@ def optimize(polylines, settings: OptimizeSettings = OptimizeSettings()):
         strokes, joins = join_touching(strokes, settings.tolerance_mm)
         seconds["join"], t = time.perf_counter() - t, time.perf_counter()
     if settings.order:
-        strokes, moves = order_strokes(strokes, settings.start, settings.two_opt_passes, settings.max_block,
-                                       settings.tolerance_mm)
+        passes = settings.two_opt_passes
+        if settings.two_opt_max_strokes is not None and len(strokes) > settings.two_opt_max_strokes:
+            passes = 0
+        strokes, moves = order_strokes(strokes, settings.start, passes, settings.max_block, settings.tolerance_mm)
         seconds["order"] = time.perf_counter() - t
     after = path_stats(strokes, settings.start)
     after.duplicates_dropped, after.joins, after.two_opt_moves = dropped, joins, moves

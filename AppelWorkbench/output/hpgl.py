@@ -185,7 +185,7 @@ def hpgl_request(d):
     if d.get("two_opt") is not None:
         if int(d["two_opt"]) < 0:
             raise InputError("--two-opt must be 0 or more passes")
-        opt = replace(opt, two_opt_passes=int(d["two_opt"]))
+        opt = replace(opt, two_opt_passes=int(d["two_opt"]), two_opt_max_strokes=None)
     options = HpglOptions(paper=d.get("paper"), placement=d.get("place") or "center",
                           rotation=d.get("rotate"), pen_map=parse_pen_map(d.get("pen") or ()),
                           pen_speeds=tuple(speeds), optimize=opt)

@@ -59,6 +59,15 @@ class Journal:
         self._synced = 0.0
 
     @staticmethod
+    def confirmed_in(path):
+        """Commands a journal says are drawn (0 when it is missing or unreadable)."""
+        try:
+            with open(path, encoding="utf-8") as fh:
+                return max([int(json.loads(l).get("confirmed", 0)) for l in fh if l.strip().startswith("{")] or [0])
+        except (OSError, ValueError):
+            return 0
+
+    @staticmethod
     def read(path, header):
         if not os.path.isfile(path):
             raise InputError(f"no journal {path}: nothing to resume; plot without --resume")
@@ -215,7 +224,7 @@ class Sender:
     def _ask(self, query: bytes, what):
         """Send a device-control query and wait for its numeric answer."""
         self.numbers.clear()
-        self.ser.write(query)
+        self._write(query)
         t_end = time.monotonic() + self.s.timeout_s
         while not self.numbers:
             if time.monotonic() > t_end:
@@ -229,15 +238,16 @@ class Sender:
     # -- the job ----------------------------------------------------------------------------------------
     def run(self, resume=False, on_progress=None):
         start = 0
-        if resume:
-            self.journal = Journal.read(self.journal_file, self.header)
+        previous = Journal.read(self.journal_file, self.header) if resume else None
+        self.ser = open_port(self.port, self.s.baud, self.s.handshake, self.s.timeout_s)
+        if previous is not None:
+            self.journal = previous
             start = self.journal.confirmed
             self.journal.open(fresh=False)
         else:
             self.journal = Journal(self.journal_file, self.header)
             self.journal.open(fresh=True)
         self.stats["resumed_from"] = start
-        self.ser = open_port(self.port, self.s.baud, self.s.handshake, self.s.timeout_s)
         self.rx, self.numbers, self.pending_oa = b"", [], collections.deque()
         self.line_free_at = 0.0
         old = signal.signal(signal.SIGINT, self._on_sigint) if _main_thread() else None

@@ -34,7 +34,9 @@ def one_line_error(code, err, words):
 
 def test_emulate_and_plot_from_the_command_line(hpgl_file, tmp_path):
     svg = tmp_path / "drawn.svg"
-    emu = subprocess.Popen(APPEL + ["emulate", "--speed", "4000", "--lift", "0", "--exit-idle", "1.5", "--svg", str(svg)],
+    png = tmp_path / "drawn.png"
+    emu = subprocess.Popen(APPEL + ["emulate", "--speed", "4000", "--lift", "0", "--exit-idle", "1.5", "--svg", str(svg),
+                                    "--png", str(png)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         port = emu.stdout.readline().strip().split(" on ")[-1]
@@ -43,6 +45,7 @@ def test_emulate_and_plot_from_the_command_line(hpgl_file, tmp_path):
         assert "plotted" in out and not os.path.exists(str(hpgl_file) + ".journal")
         assert emu.wait(60) == 0
         assert "<path" in svg.read_text()
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     finally:
         if emu.poll() is None:
             emu.kill()
@@ -58,7 +61,9 @@ def test_ctrl_c_lifts_the_pen_stops_and_resume_finishes(hpgl_file, small_drawing
         port = emu.start()
         p = subprocess.Popen(APPEL + ["plot", str(hpgl_file), "--port", port, "--baud", "230400", "--no-progress"],
                              stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(1.5)
+        t_end = time.monotonic() + 60
+        while emu.state()["bytes"] < 1000 and time.monotonic() < t_end:   # plotting has begun
+            time.sleep(0.05)
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=60)
         assert p.returncode == 2 and "stopped by the user" in err and "paused with the pen up" in err, err
@@ -81,6 +86,7 @@ def test_ports_lists_without_error():
 def test_a_port_that_does_not_exist(hpgl_file):
     code, _, err = run("plot", hpgl_file, "--port", "/dev/ttyUSB_nonexistent")
     one_line_error(code, err, "serial port /dev/ttyUSB_nonexistent does not exist")
+    assert not os.path.exists(str(hpgl_file) + ".journal")      # nothing started: no journal to trip over
 
 
 def test_a_busy_port(hpgl_file):
@@ -102,7 +108,11 @@ def test_a_plotter_that_never_answers_times_out_and_keeps_the_journal(hpgl_file)
         code, _, err = run("plot", hpgl_file, "--port", port, "--timeout", "1", "--no-progress")
         one_line_error(code, err, "did not answer")
         assert os.path.exists(journal)
-        # A new plot refuses to start over an unfinished one; a bad device fails before touching the journal.
+        # Nothing was drawn: a plain plot may start over. Once something is confirmed it refuses to.
+        code, _, err = run("plot", hpgl_file, "--port", port, "--timeout", "1", "--no-progress")
+        one_line_error(code, err, "did not answer")
+        with open(journal, "a") as fh:
+            fh.write('{"confirmed": 5}\n')
         code, _, err = run("plot", hpgl_file, "--port", port)
         one_line_error(code, err, "--resume")
         code, _, err = run("plot", hpgl_file, "--port", port, "--device", "nosuchplotter", "--resume")
