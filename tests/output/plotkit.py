@@ -67,7 +67,9 @@ def compare_strokes(drawing, device, emu_segments):
     """(missing, foreign, duplicates): drawing segments not drawn, drawn segments not in the drawing, repeats."""
     want = {canonical(s) for s in drawing_segments_units(drawing, device)}
     got = [canonical(s[:4]) for s in emu_segments]
-    missing = want - set(got)
+    # A segment shorter than a plotter unit is a dot; where a drawn line passes through it, it is drawn.
+    ends = {p for g in got for p in g}
+    missing = {w for w in want - set(got) if not (w[0] == w[1] and w[0] in ends)}
     foreign = set(got) - want
     return missing, foreign, len(got) - len(set(got))
 
