@@ -36,6 +36,23 @@ def _stroke(ink, a, b, r):
         y1 = int(np.floor(max(a[1], b[1]) + r - 0.5))
         ink[max(0, y0):max(0, min(H - 1, y1) + 1), max(0, x0):max(0, min(W - 1, x1) + 1)] = True
         return
+    d = b - a
+    n = int(np.ceil(float(np.hypot(d[0], d[1])) / _PIECE_PX))
+    if n > 1:
+        # A long slanted stroke in pieces: the same pixels, without scanning its whole bounding box.
+        pts = a + np.linspace(0.0, 1.0, n + 1)[:, None] * d
+        for p, q in zip(pts[:-1], pts[1:]):
+            _slanted(ink, p, q, r)
+        return
+    _slanted(ink, a, b, r)
+
+
+_PIECE_PX = 16.0
+
+
+def _slanted(ink, a, b, r):
+    """Pixels whose centre lies within r of the segment ab (round caps)."""
+    H, W = ink.shape
     x0 = int(max(0, np.floor(min(a[0], b[0]) - r)))
     x1 = int(min(W - 1, np.ceil(max(a[0], b[0]) + r)))
     y0 = int(max(0, np.floor(min(a[1], b[1]) - r)))
