@@ -182,7 +182,9 @@ def run(ctx):
     """Method "lines": Appel's hidden-line drawing, optionally with the shadow outlines."""
     st = ctx.settings
     with ctx.timed("hidden_lines"):
-        hidden = bool(st.hidden_lines) and ctx.effect_on("hidden_lines") and ctx.effect_on("hidden_layer")
+        # This method is hidden-line removal itself (the plan keeps hidden_lines on for it): the
+        # hidden layer follows the settings and the plan's hidden_layer row only.
+        hidden = bool(st.hidden_lines) and ctx.effect_on("hidden_layer")
         lines, attrs, stats = layered_lines(ctx.scene, ctx.camera, hidden=hidden, tangent=st.tangent_edges,
                                             depth_tolerance=st.depth_tolerance)
     ctx.lines.update(lines)
