@@ -74,6 +74,8 @@ def _dropped(f: SceneFacts, i):
 def need_hidden_lines(f: SceneFacts, _):
     if f.line_only:
         return Verdict(False, f"the {f.method} method draws every edge (Appel's Fig. 1)", applicable=False)
+    if f.method == "lines":
+        return Verdict(True, "the lines method is hidden-line removal itself (quantitative invisibility)")
     if f.self_hiders:
         return Verdict(True, f"{f.name(f.self_hiders[0])} is not convex, so it can hide its own edges")
     if f.eye_pairs is None or f.eye_pairs:

@@ -206,7 +206,7 @@ def test_a_rotated_scene_gets_the_same_plan():
 # ---- the proofs: render with the planner against forced / skipped effects -------------------------
 needs_points = pytest.mark.skipif("points" not in METHODS, reason="the points method has not landed yet")
 # The proofs run on both shading methods where installed (two ways to the same answer).
-PROOF_METHODS = [m for m in ("points", "cutting-planes") if m in METHODS] or ["points"]
+PROOF_METHODS = [m for m in ("points", "cutting-planes", "lines") if m in METHODS] or ["points"]
 _RENDERS = {}
 
 
@@ -255,12 +255,14 @@ def drawing_difference(a, b, ignore_layers=(), compare_clip=True):
 
 
 def _skips():
+    """(method, scene, effect, light) of every skip the planner makes that the method would draw."""
     out = []
-    for name in sorted(SCENES):
-        plan = plan_of(name)
-        for d in plan.decisions:
-            if not d.enabled and BY_NAME[d.name].need(plan.facts, d.light).applicable:
-                out.append((name, d.name, d.light))
+    for method in PROOF_METHODS:
+        for name in sorted(SCENES):
+            plan = plan_of(name, method=method)
+            for d in plan.decisions:
+                if not d.enabled and BY_NAME[d.name].need(plan.facts, d.light).applicable:
+                    out.append((method, name, d.name, d.light))
     return out
 
 
@@ -268,9 +270,8 @@ SKIPS = _skips()
 
 
 @needs_points
-@pytest.mark.parametrize("method", PROOF_METHODS)
-@pytest.mark.parametrize("name,effect,light", SKIPS, ids=[f"{n}-{e}-{l}" for n, e, l in SKIPS])
-def test_forcing_a_skipped_effect_on_gives_the_same_drawing(name, effect, light, method):
+@pytest.mark.parametrize("method,name,effect,light", SKIPS, ids=[f"{n}-{e}-{l}-{m}" for m, n, e, l in SKIPS])
+def test_forcing_a_skipped_effect_on_gives_the_same_drawing(method, name, effect, light):
     base = render_scene(name, method=method)
     who = effect if light is None else f"{effect}:{light}"
     forced = render_scene(name, force=(who,), method=method)
@@ -309,6 +310,10 @@ KEEPS = [
 ]
 
 
+# What the "lines" method draws of the table (it is hidden-line removal itself, and has no tone).
+LINES_EFFECTS = ("shadow_outlines", "hidden_layer", "extra_lights")
+
+
 def _method_draws(effect):
     """Layers that need a helper module which may not have landed yet."""
     import importlib.util
@@ -323,6 +328,8 @@ def _method_draws(effect):
 def test_skipping_a_kept_effect_changes_the_drawing(effect, light, name, method):
     if not _method_draws(effect):
         pytest.skip(f"the module that draws {effect} has not landed yet")
+    if method == "lines" and effect not in LINES_EFFECTS:
+        pytest.skip(f"the lines method draws no {effect} (not applicable)")
     base = render_scene(name, method=method)
     assert base.plan.enabled(effect, light), base.plan.decision(effect, light)
     who = effect if light is None else f"{effect}:{light}"
