@@ -337,6 +337,9 @@ class Scene:
             scene.triangles = np.ascontiguousarray(np.asarray(triangles, dtype=np.int32).reshape(-1, 3))
             scene.tri_face = np.ascontiguousarray(np.asarray(tri_face, dtype=np.int32))
         scene._build_edges(tangent_pairs)
+        if check:
+            from .orientation import orientation_warnings  # the check needs the finished scene
+            scene.warnings.extend(orientation_warnings(scene))
         return scene
 
     def _loop_edges(self, loops):
