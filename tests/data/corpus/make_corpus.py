@@ -152,7 +152,7 @@ def duplicated_face():
     s = combine([(v, f, solid())])
     return make("duplicated_face", "a face listed twice in one solid (same vertices)", s,
                 ortho((1, 1, 1)), [sun((0.3, 0.5, 1))], expect={
-                    "spots": [spot((0.5, 0.5, 1), [5, 6], [True])],
+                    "spots": [spot((0.5, 0.5, 1), [5, 6], [True])], "warnings": ["duplicates face 5"],
                     # (0,4) is hidden by the face and its copy: QI 1 or 2 depending on deduplication.
                     "qi": [q for q in cube_qi() if q["edge"] != [0, 4]]})
 

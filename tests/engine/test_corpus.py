@@ -1,0 +1,453 @@
+"""Every corpus case (tests/data/corpus) through every method in engine.render.METHODS and both shadow
+outlines: no crash, no NaN, no missing or doubled line or site, agreement with a brute-force oracle
+and between methods, and the case's expected QI, lit state, shadow area and errors."""
+
+import functools
+import glob
+import importlib
+import itertools
+import json
+import os
+
+import numpy as np
+import pytest
+
+import ray_oracle
+from AppelWorkbench.engine import render as render_mod
+from AppelWorkbench.engine.errors import InputError
+from AppelWorkbench.engine.render import RenderSettings, render
+from AppelWorkbench.engine.scene import load_scene_file
+
+CORPUS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "corpus")
+PATHS = sorted(glob.glob(os.path.join(CORPUS, "*.json")))
+NAMES = [os.path.splitext(os.path.basename(p))[0] for p in PATHS]
+METHODS = sorted(render_mod.METHODS)
+XFAIL = {}   # (case, method) -> reason, for engine bugs reported to their owners
+
+
+def _doc(name):
+    with open(os.path.join(CORPUS, name + ".json"), encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def _expect(name):
+    return _doc(name)["expect"]
+
+
+def _settings(name, method):
+    st = _doc(name).get("settings", {})
+    return RenderSettings(method=method, spacing_mm=float(st.get("spacing_mm", 4.0)), hidden_lines=True, threads=1)
+
+
+@functools.lru_cache(maxsize=None)
+def _loaded(name):
+    scene, camera, lights, _ = load_scene_file(os.path.join(CORPUS, name + ".json"))
+    return scene, camera, lights
+
+
+@functools.lru_cache(maxsize=None)
+def _rendered(name, method):
+    scene, camera, lights = _loaded(name)
+    return render(scene, camera, lights, _settings(name, method))
+
+
+OK_NAMES = [n for n in NAMES if not _expect(n).get("error")]
+ERR_NAMES = [n for n in NAMES if _expect(n).get("error")]
+
+
+def _xfail(name, method):
+    if (name, method) in XFAIL:
+        pytest.xfail(XFAIL[(name, method)])
+
+
+def _extent(res):
+    return float(max(np.max(np.abs(res_pic_range(res))), 1e-300))
+
+
+def res_pic_range(res):
+    scene = res.scene
+    used = np.unique(scene.loop_verts)
+    p = res.camera.project(scene.vertices[used])
+    p = p[np.all(np.isfinite(p), axis=1)]
+    return np.concatenate([p.max(axis=0) - p.min(axis=0), [res.spacing_model]])
+
+
+def _has_sites(res):
+    return res.sites is not None and len(np.asarray(res.sites["h"])) > 0
+
+
+def _claims_hidden(res):
+    """A method that writes hidden layers claims every piece of every drawn edge (QI 0, 1, 2+)."""
+    return any(k.startswith("hidden") for k in res.lines) or res.settings.method == "wireframe"
+
+
+def _pieces(res):
+    """(segments (M,4), edge ids (M,), qi (M,)) over all line layers that carry edge ids."""
+    segs, eids, qis = [], [], []
+    for layer, seg in res.lines.items():
+        if layer not in ("outline", "hidden", "hidden2"):
+            continue
+        seg = np.asarray(seg, float).reshape(-1, 4)
+        attrs = res.line_attrs.get(layer, {})
+        if "edge" not in attrs or len(seg) == 0:
+            continue
+        base_qi = {"outline": 0, "hidden": 1, "hidden2": 2}[layer]
+        qi = np.asarray(attrs.get("qi", np.full(len(seg), base_qi)))
+        if res.settings.method == "wireframe":
+            qi = np.full(len(seg), -1)
+        segs.append(seg), eids.append(np.asarray(attrs["edge"])), qis.append(qi)
+    if not segs:
+        return np.zeros((0, 4)), np.zeros(0, int), np.zeros(0, int)
+    return np.concatenate(segs), np.concatenate(eids), np.concatenate(qis)
+
+
+# ---- errors --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", ERR_NAMES)
+def test_bad_input_gives_one_line_input_error(name, method):
+    frag = _expect(name)["error"]
+    with pytest.raises(InputError) as ei:
+        scene, camera, lights = load_scene_file(os.path.join(CORPUS, name + ".json"))[:3]
+        render(scene, camera, lights, _settings(name, method))
+    msg = str(ei.value)
+    assert "\n" not in msg and msg.strip(), msg
+    assert frag.lower() in msg.lower(), f"{name}: message {msg!r} lacks {frag!r}"
+
+
+# ---- no crash, no NaN ----------------------------------------------------------------------------
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_case_renders_finite(name, method):
+    _xfail(name, method)
+    res = _rendered(name, method)
+    for layer, seg in res.lines.items():
+        seg = np.asarray(seg, float)
+        assert np.all(np.isfinite(seg)), f"{name}/{method}: NaN or inf in layer {layer}"
+    if res.sites is not None:
+        s = res.sites
+        S = len(np.asarray(s["h"]))
+        assert np.asarray(s["xy"]).shape == (S, 2)
+        assert np.all(np.isfinite(np.asarray(s["xy"], float))), f"{name}/{method}: NaN site position"
+        h = np.asarray(s["h"], float)
+        assert np.all(np.isfinite(h)) and np.all((h >= 0) & (h <= 1 + 1e-12)), f"{name}/{method}: H outside [0, 1]"
+        assert np.asarray(s["lit"]).reshape(S, -1).shape[1] in (len(res.lights), 0) or len(res.lights) == 0
+    for layer in res.drawing.layers.values():
+        for poly in layer.polylines:
+            assert np.all(np.isfinite(poly)), f"{name}/{method}: NaN on the page"
+
+
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_expected_warnings_reported(name):
+    frags = _expect(name).get("warnings", [])
+    if not frags:
+        pytest.skip("no warning expected")
+    scene, camera, lights = _loaded(name)
+    said = " | ".join(scene.warnings + [n for m in METHODS for n in _rendered(name, m).notes]).lower()
+    for frag in frags:
+        assert frag.lower() in said, f"{name}: expected a warning about {frag!r}, got {said!r}"
+
+
+# ---- lines: none missing, none doubled, expected QI ----------------------------------------------
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_lines_complete_and_single(name, method):
+    _xfail(name, method)
+    res = _rendered(name, method)
+    seg, eid, _ = _pieces(res)
+    if len(seg) == 0 and not _claims_hidden(res):
+        pytest.skip(f"{method} writes no edge-tagged lines")
+    scene, camera = res.scene, res.camera
+    ext = float(np.max(res_pic_range(res)[:2]))
+    tol = 1e-7 * ext if _claims_hidden(res) else res.spacing_model
+    complete = _claims_hidden(res)
+    drawn = set(int(e) for e in scene.drawn_edges(tangent=res.settings.tangent_edges))
+    for e in drawn | set(int(x) for x in eid):
+        a3, b3 = scene.vertices[scene.edges[e]]
+        ab = camera.project(np.array([a3, b3]))
+        if not np.all(np.isfinite(ab)) or (camera.is_perspective and _behind_eye(camera, a3, b3)):
+            continue
+        a, b = ab
+        L = float(np.linalg.norm(b - a))
+        if L < 1e-9 * ext:
+            continue
+        mine = seg[eid == e]
+        if len(mine) == 0:
+            assert not (complete and e in drawn), f"{name}/{method}: edge {e} {scene.edges[e].tolist()} is missing"
+            continue
+        u = (b - a) / L
+        ts = np.stack([(mine[:, 0:2] - a) @ u, (mine[:, 2:4] - a) @ u], axis=1) / L
+        off = np.abs(np.concatenate([(mine[:, 0:2] - a) @ [-u[1], u[0]], (mine[:, 2:4] - a) @ [-u[1], u[0]]]))
+        assert np.all(off <= tol), f"{name}/{method}: a piece of edge {e} leaves its edge by {off.max():.3g}"
+        iv = np.sort(ts, axis=1)
+        iv = iv[np.argsort(iv[:, 0])]
+        overlap = np.maximum(0.0, iv[:-1, 1] - iv[1:, 0]) if len(iv) > 1 else np.zeros(0)
+        assert np.all(overlap * L <= tol), f"{name}/{method}: edge {e} is drawn twice over {overlap.max() * L:.3g}"
+        if complete and e in drawn:
+            gaps = np.maximum(0.0, iv[1:, 0] - np.maximum.accumulate(iv[:-1, 1])) if len(iv) > 1 else np.zeros(0)
+            miss = (max(0.0, iv[0, 0]) + max(0.0, 1 - iv[:, 1].max()) + gaps.sum()) * L
+            assert miss <= 2 * tol + 1e-12, f"{name}/{method}: edge {e} has {miss:.3g} of its length missing"
+
+
+def _behind_eye(camera, *pts):
+    z = camera.to_view(np.array(pts))[:, 2]
+    return bool(np.any(z >= camera.distance * (1 - 1e-9)))
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_expected_qi(name, method):
+    _xfail(name, method)
+    exp = _expect(name).get("qi", [])
+    res = _rendered(name, method)
+    seg, eid, qi = _pieces(res)
+    if not exp or not _claims_hidden(res) or res.settings.method == "wireframe":
+        pytest.skip("no QI expected here or the method draws no hidden lines")
+    scene, camera = res.scene, res.camera
+    ext = float(np.max(res_pic_range(res)[:2]))
+    for q in exp:
+        a, b = q["edge"]
+        e = int(np.nonzero((scene.edges[:, 0] == min(a, b)) & (scene.edges[:, 1] == max(a, b)))[0][0])
+        p3 = scene.vertices[a] + q["t"] * (scene.vertices[b] - scene.vertices[a])
+        p = camera.project(p3[None])[0]
+        mine, mq = seg[eid == e], qi[eid == e]
+        d = [_point_segment_distance(p, s) for s in mine]
+        assert d and min(d) <= 1e-7 * ext, f"{name}/{method}: no piece of edge {a}-{b} at t={q['t']}"
+        got = int(mq[int(np.argmin(d))])
+        want = q["qi"]
+        assert got == want or (want >= 2 and got >= 2 and "qi" not in res.line_attrs.get("hidden2", {})), \
+            f"{name}/{method}: QI of edge {a}-{b} at t={q['t']} is {got}, expected {want}"
+
+
+def _point_segment_distance(p, s):
+    a, b = s[:2], s[2:]
+    ab = b - a
+    t = 0.0 if not np.any(ab) else float(np.clip((p - a) @ ab / (ab @ ab), 0, 1))
+    return float(np.linalg.norm(a + t * ab - p))
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_expected_visible_picture(name, method):
+    _xfail(name, method)
+    exp = _expect(name).get("visible_picture")
+    res = _rendered(name, method)
+    if not exp or method == "wireframe" or len(np.asarray(res.lines.get("outline", []))) == 0:
+        pytest.skip("no visible picture expected or no outline drawn")
+    ext = float(np.max(res_pic_range(res)[:2]))
+    tol = 1e-7 * ext if _claims_hidden(res) else res.spacing_model
+    got = np.asarray(res.lines["outline"], float).reshape(-1, 4)
+    want = np.asarray(exp, float).reshape(-1, 4)
+    for src, dst, what in ((want, got, "missing from"), (got, want, "extra in")):
+        for s in src:
+            for t in np.linspace(0, 1, 11):
+                p = s[:2] + t * (s[2:] - s[:2])
+                d = min(_point_segment_distance(p, x) for x in dst)
+                assert d <= tol, f"{name}/{method}: point {p.tolist()} {what} the visible outline (off {d:.3g})"
+
+
+# ---- sites: expected spots, shadow area, cracks, agreement with the oracle -----------------------
+def _sites(res):
+    s = res.sites
+    S = len(np.asarray(s["h"]))
+    return (np.asarray(s["xy"], float).reshape(S, 2), np.asarray(s["face"]).astype(int), np.asarray(s["h"], float),
+            np.asarray(s["lit"], bool).reshape(S, -1))
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_expected_spots(name, method):
+    _xfail(name, method)
+    exp = _expect(name)
+    res = _rendered(name, method)
+    if not _has_sites(res) or not exp.get("spots"):
+        pytest.skip("the method places no sites or no spot is expected")
+    xy, face, h, lit = _sites(res)
+    sp_m = res.spacing_model
+    for sp in exp["spots"]:
+        uv = res.camera.project(np.array([sp["at"]]))[0]
+        d = np.linalg.norm(xy - uv, axis=1)
+        near = np.nonzero(d <= (1e-9 * max(1.0, float(np.abs(uv).max())) + 1e-12 if sp["exact_site"] else sp_m))[0]
+        assert len(near), f"{name}/{method}: no site near {sp['at']} (picture {uv.tolist()})"
+        if sp["exact_site"]:
+            assert len(near) == 1, f"{name}/{method}: {len(near)} sites at one roster position {uv.tolist()}"
+        for k in near:
+            assert face[k] in sp["faces"], f"{name}/{method}: site {xy[k].tolist()} sees face {face[k]}, expected {sp['faces']}"
+            if sp["lit"] is not None:
+                assert lit[k].tolist() == sp["lit"], f"{name}/{method}: site {xy[k].tolist()} lit {lit[k].tolist()}, expected {sp['lit']}"
+            if sp.get("h") is not None:
+                assert abs(h[k] - sp["h"]) <= 1e-6, f"{name}/{method}: site {xy[k].tolist()} H {h[k]}, expected {sp['h']}"
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_expected_shadow_area(name, method):
+    _xfail(name, method)
+    exp = _expect(name).get("shadow_area")
+    res = _rendered(name, method)
+    if not exp or not _has_sites(res):
+        pytest.skip("no shadow area expected or no sites")
+    xy, face, h, lit = _sites(res)
+    s = res.spacing_model
+    n = int(np.sum((face == exp["face"]) & ~lit[:, exp["light"]]))
+    area = n * s * s
+    bound = exp["perimeter"] * s
+    print(f"{name}/{method}: shadow area {area:.4f} vs {exp['area']:.4f} (bound {bound:.4f}, spacing {s:.4f})")
+    assert abs(area - exp["area"]) <= bound
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_no_doubled_or_missing_sites(name, method):
+    _xfail(name, method)
+    res = _rendered(name, method)
+    if not _has_sites(res):
+        pytest.skip("no sites")
+    xy, face, _, _ = _sites(res)
+    hit = xy[face >= 0]
+    key = np.round(hit / res.spacing_model * 2).astype(np.int64)
+    uniq = np.unique(key, axis=0)
+    assert len(uniq) == len(key), f"{name}/{method}: {len(key) - len(uniq)} roster positions carry two sites"
+
+
+@functools.lru_cache(maxsize=None)
+def _oracle(name, method):
+    res = _rendered(name, method)
+    xy, _, _, _ = _sites(res)
+    scene, camera, lights = res.scene, res.camera, res.lights
+    face, t, lit = ray_oracle.classify(scene, camera, lights, xy)
+    stable = ray_oracle.stable_sites(scene, camera, lights, xy, res.spacing_model)
+    return face, lit, stable
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_sites_agree_with_oracle_away_from_boundaries(name, method):
+    _xfail(name, method)
+    res = _rendered(name, method)
+    if not _has_sites(res):
+        pytest.skip("no sites")
+    xy, face, _, lit = _sites(res)
+    of, olit, stable = _oracle(name, method)
+    same_face = ((of < 0) & (face < 0)) | ray_oracle.coplanar_faces(res.scene, of, face)
+    bad = stable & ~(same_face & ((of < 0) | np.all(olit == lit, axis=1)))
+    assert not np.any(bad), (f"{name}/{method}: {int(bad.sum())} of {int(stable.sum())} interior sites disagree with "
+                             f"the ray oracle, first at {xy[bad][0].tolist()}: face {face[bad][0]} lit "
+                             f"{lit[bad][0].tolist()} vs oracle {of[bad][0]} {olit[bad][0].tolist()}")
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_no_cracks_inside_silhouette(name, method):
+    _xfail(name, method)
+    if not _expect(name).get("no_crack"):
+        pytest.skip("not a crack case")
+    res = _rendered(name, method)
+    if not _has_sites(res):
+        pytest.skip("no sites")
+    xy, face, _, _ = _sites(res)
+    scene, camera = res.scene, res.camera
+    inside = ray_oracle.first_hits(scene, camera, xy)[0] >= 0
+    for k in range(8):
+        a = 2 * np.pi * (k + 0.5) / 8
+        inside &= ray_oracle.first_hits(scene, camera, xy + 0.5 * res.spacing_model * np.array([np.cos(a), np.sin(a)]))[0] >= 0
+    holes = inside & (face < 0)
+    assert not np.any(holes), f"{name}/{method}: {int(holes.sum())} sites inside the silhouette miss every face, e.g. {xy[holes][0].tolist()}"
+
+
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_uniform_lit_face(name):
+    exp = _expect(name).get("uniform_lit_face")
+    if not exp:
+        pytest.skip("not an acne case")
+    n = 0
+    for m in METHODS:
+        res = _rendered(name, m)
+        if not _has_sites(res):
+            continue
+        xy, face, _, lit = _sites(res)
+        on = face == exp["face"]
+        n += int(on.sum())
+        assert np.all(lit[on, exp["light"]]), f"{name}/{m}: {int((~lit[on, exp['light']]).sum())} acne spots on face {exp['face']}"
+    if n == 0:
+        pytest.skip("no method with sites yet")
+
+
+# ---- agreement between methods -------------------------------------------------------------------
+PAIRS = list(itertools.combinations(METHODS, 2))
+
+
+@pytest.mark.parametrize("pair", PAIRS, ids=[f"{a}-vs-{b}" for a, b in PAIRS])
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_methods_agree_away_from_boundaries(name, pair):
+    a, b = pair
+    ra, rb = _rendered(name, a), _rendered(name, b)
+    if _has_sites(ra) and _has_sites(rb):
+        xa, fa, _, la = _sites(ra)
+        xb, fb, _, lb = _sites(rb)
+        ka = {tuple(k): i for i, k in enumerate(np.round(xa / ra.spacing_model * 2).astype(np.int64).tolist())}
+        _, _, stable = _oracle(name, a)
+        checked = bad = 0
+        for j, k in enumerate(np.round(xb / rb.spacing_model * 2).astype(np.int64).tolist()):
+            i = ka.get(tuple(k))
+            if i is None or not stable[i]:
+                continue
+            checked += 1
+            same = ((fa[i] < 0) and (fb[j] < 0)) or bool(ray_oracle.coplanar_faces(ra.scene, [fa[i]], [fb[j]])[0])
+            if not same or (fa[i] >= 0 and la[i].tolist() != lb[j].tolist()):
+                bad += 1
+        assert bad == 0, f"{name}: {a} and {b} disagree on {bad} of {checked} interior sites"
+        return
+    sa, ea, qa = _pieces(ra)
+    sb, eb, qb = _pieces(rb)
+    if _claims_hidden(ra) and _claims_hidden(rb) and "wireframe" not in pair and len(sa) and len(sb):
+        ext = float(np.max(res_pic_range(ra)[:2]))
+        for s, e in zip(sa[qa == 0], ea[qa == 0]):
+            m = sb[(eb == e) & (qb == 0)]
+            mid = 0.5 * (s[:2] + s[2:])
+            assert len(m) and min(_point_segment_distance(mid, x) for x in m) <= 1e-6 * ext, \
+                f"{name}: visible piece of edge {e} in {a} is not visible in {b}"
+        return
+    pytest.skip("the two methods share no comparable output")
+
+
+# ---- shadow outlines: exact vs segment-by-segment ------------------------------------------------
+def _shadows():
+    try:
+        return importlib.import_module("AppelWorkbench.engine.shadows")
+    except ImportError:
+        return None
+
+
+@pytest.mark.parametrize("name", OK_NAMES)
+def test_shadow_outlines_agree_and_finite(name):
+    mod = _shadows()
+    if mod is None:
+        pytest.skip("engine/shadows.py has not landed")
+    scene, camera, lights = _loaded(name)
+    if not lights:
+        pytest.skip("no light")
+    seglen = 0.01 * scene.radius()
+    exact = np.asarray(mod.shadow_outlines(scene, camera, lights, method="exact", segment_length=seglen), float).reshape(-1, 4)
+    segs = np.asarray(mod.shadow_outlines(scene, camera, lights, method="segments", segment_length=seglen), float).reshape(-1, 4)
+    assert np.all(np.isfinite(exact)) and np.all(np.isfinite(segs)), f"{name}: NaN in a shadow outline"
+    if len(exact) == 0 and len(segs) == 0:
+        return
+    # Hausdorff distance (sampled) within the segment length, plus the projection's scale.
+    scale = float(np.max(np.abs(camera.project(scene.vertices[np.unique(scene.loop_verts)]))) or 1.0)
+    tol = 2 * seglen * max(1.0, _proj_gain(camera, scene)) + 1e-9 * scale
+    for src, dst, what in ((exact, segs, "exact->segments"), (segs, exact, "segments->exact")):
+        assert len(dst), f"{name}: {what}: one method drew no shadow outline"
+        for s in src[:: max(1, len(src) // 200)]:
+            for t in (0.0, 0.5, 1.0):
+                p = s[:2] + t * (s[2:] - s[:2])
+                d = min(_point_segment_distance(p, x) for x in dst)
+                assert d <= tol, f"{name}: {what} Hausdorff {d:.3g} > {tol:.3g} at {p.tolist()}"
+
+
+def _proj_gain(camera, scene):
+    if not camera.is_perspective:
+        return 1.0
+    z = camera.to_view(scene.vertices)[:, 2]
+    w = camera.distance - z
+    w = w[w > 0]
+    return float(camera.distance / w.min()) if len(w) else 1.0
