@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <initializer_list>
 
 namespace appel {
 namespace {
@@ -15,6 +16,19 @@ std::atomic<uint64_t> gO2Calls{0}, gO2Exact{0}, gO3Calls{0}, gO3Exact{0};
 constexpr double kEps = 1.1102230246251565e-16;
 constexpr double kCcwErrBoundA = (3.0 + 16.0 * kEps) * kEps;
 constexpr double kO3dErrBoundA = (7.0 + 56.0 * kEps) * kEps;
+
+// Shewchuk's bounds assume no underflow or overflow. Inside this range every product the filters form
+// is a normal double, so the bounds hold; outside it (1e-300, subnormals, 1e300) the exact path decides.
+constexpr double kFilterMin = 0x1p-300, kFilterMax = 0x1p300;
+inline bool InFilterRange(double x) {
+  const double a = std::fabs(x);
+  return a == 0 || (a >= kFilterMin && a <= kFilterMax);  // false for NaN and infinities too
+}
+inline bool AllFinite(std::initializer_list<double> v) {
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
 
 // RAII wrapper over an mpq_t so the exact path cannot leak.
 struct Rational {
@@ -30,6 +44,7 @@ void Sub(Rational& r, const Rational& a, const Rational& b) { mpq_sub(r.v, a.v, 
 void Mul(Rational& r, const Rational& a, const Rational& b) { mpq_mul(r.v, a.v, b.v); }
 
 int ExactOrient2d(double ax, double ay, double bx, double by, double cx, double cy) {
+  if (!AllFinite({ax, ay, bx, by, cx, cy})) return 0;  // no sign exists; GMP would trap on inf/NaN
   Rational Ax(ax), Ay(ay), Bx(bx), By(by), Cx(cx), Cy(cy);
   Rational acx, bcx, acy, bcy, l, r, d;
   Sub(acx, Ax, Cx); Sub(bcx, Bx, Cx); Sub(acy, Ay, Cy); Sub(bcy, By, Cy);
@@ -38,6 +53,7 @@ int ExactOrient2d(double ax, double ay, double bx, double by, double cx, double 
 }
 
 int ExactOrient3d(const Point3& a, const Point3& b, const Point3& c, const Point3& d) {
+  if (!AllFinite({a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z, d.x, d.y, d.z})) return 0;
   Rational adx, ady, adz, bdx, bdy, bdz, cdx, cdy, cdz;
   {
     Rational D[3] = {Rational(d.x), Rational(d.y), Rational(d.z)};
@@ -62,12 +78,15 @@ int ExactOrient3d(const Point3& a, const Point3& b, const Point3& c, const Point
 
 int Orient2d(double ax, double ay, double bx, double by, double cx, double cy) {
   gO2Calls.fetch_add(1, std::memory_order_relaxed);
-  const double detLeft = (ax - cx) * (by - cy);
-  const double detRight = (ay - cy) * (bx - cx);
-  const double det = detLeft - detRight;
-  const double detSum = std::fabs(detLeft) + std::fabs(detRight);
-  if (std::fabs(det) > kCcwErrBoundA * detSum) return det > 0 ? 1 : -1;
-  if (detSum == 0) return 0;  // both products exactly zero (no rounding in a product of zero)
+  const double acx = ax - cx, bcy = by - cy, acy = ay - cy, bcx = bx - cx;
+  if (InFilterRange(acx) && InFilterRange(bcy) && InFilterRange(acy) && InFilterRange(bcx)) {
+    const double detLeft = acx * bcy;
+    const double detRight = acy * bcx;
+    const double det = detLeft - detRight;
+    const double detSum = std::fabs(detLeft) + std::fabs(detRight);
+    if (std::fabs(det) > kCcwErrBoundA * detSum) return det > 0 ? 1 : -1;
+    if (detSum == 0) return 0;  // both products exactly zero (no rounding in a product of zero)
+  }
   gO2Exact.fetch_add(1, std::memory_order_relaxed);
   return ExactOrient2d(ax, ay, bx, by, cx, cy);
 }
@@ -77,6 +96,13 @@ int Orient3d(const Point3& a, const Point3& b, const Point3& c, const Point3& d)
   const double adx = a.x - d.x, bdx = b.x - d.x, cdx = c.x - d.x;
   const double ady = a.y - d.y, bdy = b.y - d.y, cdy = c.y - d.y;
   const double adz = a.z - d.z, bdz = b.z - d.z, cdz = c.z - d.z;
+  const bool inRange = InFilterRange(adx) && InFilterRange(bdx) && InFilterRange(cdx) && InFilterRange(ady) &&
+                       InFilterRange(bdy) && InFilterRange(cdy) && InFilterRange(adz) && InFilterRange(bdz) &&
+                       InFilterRange(cdz);
+  if (!inRange) {
+    gO3Exact.fetch_add(1, std::memory_order_relaxed);
+    return ExactOrient3d(a, b, c, d);
+  }
   const double bdxcdy = bdx * cdy, cdxbdy = cdx * bdy;
   const double cdxady = cdx * ady, adxcdy = adx * cdy;
   const double adxbdy = adx * bdy, bdxady = bdx * ady;
@@ -90,8 +116,11 @@ int Orient3d(const Point3& a, const Point3& b, const Point3& c, const Point3& d)
 }
 
 int SignOfDifferenceOfProducts(double a, double b, double c, double d) {
-  const double l = a * b, r = c * d, diff = l - r;
-  if (std::fabs(diff) > kCcwErrBoundA * (std::fabs(l) + std::fabs(r))) return diff > 0 ? 1 : -1;
+  if (InFilterRange(a) && InFilterRange(b) && InFilterRange(c) && InFilterRange(d)) {
+    const double l = a * b, r = c * d, diff = l - r;
+    if (std::fabs(diff) > kCcwErrBoundA * (std::fabs(l) + std::fabs(r))) return diff > 0 ? 1 : -1;
+  }
+  if (!AllFinite({a, b, c, d})) return 0;
   Rational A(a), B(b), C(c), D(d), lq, rq, dq;
   Mul(lq, A, B); Mul(rq, C, D); Sub(dq, lq, rq);
   return mpq_sgn(dq.v);
