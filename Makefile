@@ -45,11 +45,31 @@ test-engine: build
 test-freecad: build
 	$(VPY) -m pytest -q tests/freecad
 
+# ASan + UBSan: the C++ tests, then the corpus through the sanitized module. The module is loaded into
+# the ordinary python with the ASan runtime preloaded (it must come first); leak checks are off
+# because CPython itself keeps allocations alive at exit. The sanitized .so goes into a symlinked copy
+# of the tree under build-asan/tree, so the working tree's own module stays the release build.
+ASAN_RT := $(shell gcc -print-file-name=libasan.so 2>/dev/null)
+SAN_TESTS ?= tests/engine/test_corpus.py tests/engine/test_predicates_exact.py
 test-sanitize: venv
 	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPython_EXECUTABLE=$(PY) \
 	      -Dnanobind_DIR=$$($(VPY) -m nanobind --cmake_dir) -DAPPEL_SANITIZE=ON >/dev/null
-	cmake --build build-asan -j $(JOBS) --target appel_tests
-	cd build-asan && ctest --output-on-failure
+	cmake --build build-asan -j $(JOBS) --target appel_tests _appel
+	cd build-asan && ctest --output-on-failure -j $(JOBS)
+	rm -rf build-asan/tree && mkdir -p build-asan/tree
+	cp -rs $(CURDIR)/AppelWorkbench $(CURDIR)/tests $(CURDIR)/pyproject.toml build-asan/tree/
+	rm -f build-asan/tree/AppelWorkbench/_appel*.so && cp build-asan/_appel$(EXT) build-asan/tree/AppelWorkbench/
+	cd build-asan/tree && LD_PRELOAD=$(ASAN_RT) ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 PYTHONDONTWRITEBYTECODE=1 \
+	  $(CURDIR)/$(VPY) -m pytest -q -p no:cacheprovider $(SAN_TESTS)
+
+# libFuzzer (clang): every tests/fuzz/fuzz_*.cpp for FUZZ_SECONDS in total from tests/fuzz/corpus.
+FUZZ_SECONDS ?= 120
+fuzz:
+	cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+	      -DAPPEL_FUZZ=ON -DAPPEL_PYTHON=OFF >/dev/null
+	cmake --build build-fuzz -j $(JOBS) --target appel_fuzzers
+	bash tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS)
 
 gallery: build
 	$(PY) resources/examples/gallery.py
@@ -72,4 +92,4 @@ bench-plot: build bench-venv
 	$(VPY) bench/bench_plot.py
 
 clean:
-	rm -rf $(BUILD) build-asan $(CORE) out
+	rm -rf $(BUILD) build-asan build-fuzz $(CORE) out
