@@ -133,7 +133,10 @@ Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf) {
       const double scale = nBins / extent;
       for (int32_t i = task.begin; i < task.end; ++i) {
         const int32_t p = bvh.order[i];
-        int b = std::min(nBins - 1, static_cast<int>((centroid[p][axis] - cbox.lo[axis]) * scale));
+        // Clamp before converting: with extreme coordinates (1e308, subnormals) the product can be
+        // inf or NaN, and converting those to int is undefined (fuzz_raycast found it).
+        const double f = (centroid[p][axis] - cbox.lo[axis]) * scale;
+        const int b = f > 0 ? (f < nBins - 1 ? static_cast<int>(f) : nBins - 1) : 0;
         bins[b].Grow(primBounds[p]);
         ++binCount[b];
       }
@@ -174,7 +177,8 @@ Bvh BuildBvh(const std::vector<Bounds3>& primBounds, int maxLeaf) {
       const double scale = nBins / (cbox.hi[bestAxis] - cbox.lo[bestAxis]);
       const double lo = cbox.lo[bestAxis];
       auto* it = std::partition(bvh.order.data() + task.begin, bvh.order.data() + task.end, [&](int32_t p) {
-        int b = std::min(nBins - 1, static_cast<int>((centroid[p][bestAxis] - lo) * scale));
+        const double f = (centroid[p][bestAxis] - lo) * scale;  // clamped as in the binning above
+        const int b = f > 0 ? (f < nBins - 1 ? static_cast<int>(f) : nBins - 1) : 0;
         return b < bestBin;
       });
       mid = static_cast<int32_t>(it - bvh.order.data());
