@@ -654,6 +654,13 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
   if (!(st.spacing > 0)) return Status::BadIndex;
   for (size_t i = 0; i < 3 * scene.nVertices; ++i)
     if (!std::isfinite(scene.vertices[i])) return Status::NonFiniteVertex;
+  // Every loop vertex index, degenerate faces included (their loops are read for the face boxes too;
+  // fuzz_sections found an out-of-range index in a zero-area face read out of bounds).
+  if (scene.nFaces > 0) {
+    const int64_t nIdx = scene.loopStart[scene.faceLoopStart[scene.nFaces]];
+    for (int64_t k = 0; k < nIdx; ++k)
+      if (scene.loopVerts[k] < 0 || static_cast<size_t>(scene.loopVerts[k]) >= scene.nVertices) return Status::BadIndex;
+  }
   const int64_t nRows = st.rowLast - st.rowFirst + 1;
   if (nRows <= 0 || scene.nFaces == 0) return Status::Ok;
 
