@@ -81,7 +81,9 @@ class SceneFacts:
         if self.camera.is_perspective:
             c = self.scene.center()
             depth = self.camera.distance - float((c - np.asarray(self.camera.target)) @ v)
-            area *= (self.camera.distance / max(depth, 1e-300)) ** 2
+            if not depth > 1e-100 * self.camera.distance:
+                return 1.0  # the scene centre is at or behind the eye: take the picture as covered
+            area *= (self.camera.distance / depth) ** 2
         box = float(np.prod(np.maximum(self.pic_max - self.pic_min, 1e-300)))
         return min(1.0, area / box)
 
