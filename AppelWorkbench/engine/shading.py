@@ -86,7 +86,14 @@ def spot_lighting(scene, camera, lights, faces, points, ctx=None) -> SpotLightin
     p = np.asarray(points, float).reshape(-1, 3)
     n = scene.face_normal[faces]
     two_sided = scene.face_two_sided()[faces] if len(faces) else np.zeros(0, bool)
-    seen = np.sign(np.einsum("ij,ij->i", n, eye_vectors(camera, p)))
+    off = scene.face_offset[faces]
+    # Which side of its plane a perspective eye or a point light lies on is one decision per face,
+    # taken against the face's plane (n.e - offset), not against each rounded hit point: a light or
+    # eye exactly in the plane is then edge-on for every spot alike (corpus: point_light_in_face_plane).
+    if camera.is_perspective:
+        seen = np.sign(n @ np.asarray(camera.eye, float) - off)
+    else:
+        seen = np.sign(np.einsum("ij,ij->i", n, eye_vectors(camera, p)))
     S, L = len(faces), len(lights)
     lit_side = np.zeros((S, L), bool)
     cos = np.zeros((S, L))
@@ -95,7 +102,7 @@ def spot_lighting(scene, camera, lights, faces, points, ctx=None) -> SpotLightin
     for i, light in enumerate(lights):
         l, d = light_vectors(light, p)
         nl = np.einsum("ij,ij->i", n, l)
-        side = np.sign(nl)
+        side = np.sign(n @ np.asarray(light.position, float) - off) if light.is_point else np.sign(nl)
         # Solid: outer side lit and seen; sheet: light on the side the eye sees (Appel's step 4).
         lit_side[:, i] = np.where(two_sided, (side == seen) & (seen != 0), (side > 0) & (seen > 0))
         cos[:, i] = np.abs(nl)
