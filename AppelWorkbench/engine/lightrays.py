@@ -72,7 +72,8 @@ def run(ctx):
                 p, f = hits.point[m], hits.face[m]
                 # Only piercing points the eye sees leave a mark on the picture.
                 seen = ~rays.hidden_from_eye(camera, p, f)
-                marks.append(camera.project(p[seen]))
+                q = camera.project(p[seen])
+                marks.append(q[np.all(np.isfinite(q), axis=1)])  # behind a perspective eye: no mark
     xy = np.concatenate(marks) if marks else np.zeros((0, 2))
     ctx.lines[LAYER_LIGHT_RAYS] = mark_segments(xy, ctx.spacing_model * st.max_symbol * 0.5)
     ctx.line_attrs[LAYER_LIGHT_RAYS] = {"mark": np.tile(np.arange(len(xy)), 2)}
