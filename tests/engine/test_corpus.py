@@ -130,7 +130,8 @@ def test_case_renders_finite(name, method):
         assert np.all(np.isfinite(np.asarray(s["xy"], float))), f"{name}/{method}: NaN site position"
         h = np.asarray(s["h"], float)
         assert np.all(np.isfinite(h)) and np.all((h >= 0) & (h <= 1 + 1e-12)), f"{name}/{method}: H outside [0, 1]"
-        assert np.asarray(s["lit"]).reshape(S, -1).shape[1] in (len(res.lights), 0) or len(res.lights) == 0
+        lit = np.asarray(s["lit"])
+        assert lit.size == S * len(res.lights), f"{name}/{method}: lit has {lit.size} entries for {S} sites"
     for layer in res.drawing.layers.values():
         for poly in layer.polylines:
             assert np.all(np.isfinite(poly)), f"{name}/{method}: NaN on the page"
@@ -250,7 +251,7 @@ def _sites(res):
     s = res.sites
     S = len(np.asarray(s["h"]))
     return (np.asarray(s["xy"], float).reshape(S, 2), np.asarray(s["face"]).astype(int), np.asarray(s["h"], float),
-            np.asarray(s["lit"], bool).reshape(S, -1))
+            np.asarray(s["lit"], bool).reshape(S, len(res.lights)))
 
 
 @pytest.mark.parametrize("method", METHODS)

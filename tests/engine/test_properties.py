@@ -160,8 +160,8 @@ def assert_same_sites(ra, rb, scale=1.0, face_map=None):
     # The roster is the same lattice; sites only at the very rim of the picture range may differ.
     assert len(common) >= 0.98 * max(len(ta), len(tb)), f"rosters differ: {len(ta)} vs {len(tb)} sites"
     fa, fb = np.asarray(ra.sites["face"]), np.asarray(rb.sites["face"])
-    la = np.asarray(ra.sites["lit"], bool).reshape(len(fa), -1)
-    lb = np.asarray(rb.sites["lit"], bool).reshape(len(fb), -1)
+    la = np.asarray(ra.sites["lit"], bool).reshape(len(fa), len(ra.lights))
+    lb = np.asarray(rb.sites["lit"], bool).reshape(len(fb), len(rb.lights))
     ha, hb = np.asarray(ra.sites["h"], float), np.asarray(rb.sites["h"], float)
     ia = np.array([ta[k] for k in sorted(common)], int)
     ib = np.array([tb[k] for k in sorted(common)], int)
@@ -300,7 +300,7 @@ def test_methods_agree_away_from_boundaries(case):
         tb, _ = _site_table(r)
         ta, _ = _site_table(ref)
         f = np.asarray(r.sites["face"])
-        lit = np.asarray(r.sites["lit"], bool).reshape(len(f), -1)
+        lit = np.asarray(r.sites["lit"], bool).reshape(len(f), len(lights))
         for k, i in ta.items():
             j = tb.get(k)
             if j is None or not stable[i]:
@@ -333,8 +333,8 @@ def test_tiny_vertex_move_changes_only_symbols_at_its_boundaries(method, case, w
     tb, _ = _site_table(rb)
     fa, fb = np.asarray(ra.sites["face"]), np.asarray(rb.sites["face"])
     ha, hb = np.asarray(ra.sites["h"], float), np.asarray(rb.sites["h"], float)
-    la = np.asarray(ra.sites["lit"], bool).reshape(len(fa), -1)
-    lb = np.asarray(rb.sites["lit"], bool).reshape(len(fb), -1)
+    la = np.asarray(ra.sites["lit"], bool).reshape(len(fa), len(ra.lights))
+    lb = np.asarray(rb.sites["lit"], bool).reshape(len(fb), len(rb.lights))
     incident = set(int(f) for f in range(scene.n_faces) if which in set(np.concatenate(scene.face_loops(f)).tolist()))
     ext = _extent(ra)
     for k, i in ta.items():

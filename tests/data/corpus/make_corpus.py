@@ -205,7 +205,8 @@ def cutting_plane_along_edge():
     # plane contains that edge and the whole top face (seen exactly edge-on).
     return make("cutting_plane_along_edge", "a cutting plane containing an edge and a face edge-on (perspective)",
                 s, Camera.perspective((4, 0.5, 1), (1, 0.5, 1)), [sun((1, 0.3, 0.6))], expect={
-                    "spots": [spot((1, 0.5, 1), [1, 5], None, exact_site=True), spot((1, 0.5, 0.5), [1], [True])],
+                    # The site at the edge lies on the silhouette (the top face is edge-on): hit or miss.
+                    "spots": [spot((1, 0.5, 1), [1, 5, -1], None, exact_site=True), spot((1, 0.5, 0.5), [1], [True])],
                     "no_crack": True})
 
 
