@@ -109,7 +109,7 @@ def stable_sites(scene, camera, lights, uv, radius, n_ring=8):
     of n_ring points at `radius` around it, i.e. the site is away from face and shadow boundaries."""
     uv = np.asarray(uv, float).reshape(-1, 2)
     face, t, lit = classify(scene, camera, lights, uv)
-    ok = np.ones(len(uv), bool)
+    ok = ~grazing(scene, camera, lights, uv, face)
     for k in range(n_ring):
         a = 2 * np.pi * (k + 0.5) / n_ring
         f2, t2, lit2 = classify(scene, camera, lights, uv + radius * np.array([np.cos(a), np.sin(a)]))
@@ -146,3 +146,21 @@ def qi_at(scene, camera, p, own_faces=()):
         if two[f] or float(scene.face_normal[f] @ d[0]) > 0:
             count += 1
     return count
+
+
+def grazing(scene, camera, lights, uv, face, cos_tol=1e-9):
+    """(S,) bool: the eye or a light lies (within cos_tol) in the plane of the face hit at uv, so the
+    seen or lit side is a coin toss for rounding even though the site is far from any edge."""
+    out = np.zeros(len(face), bool)
+    hit = face >= 0
+    if not np.any(hit):
+        return out
+    _, _, p = first_hits(scene, camera, uv[hit])
+    n = scene.face_normal[face[hit]]
+    vecs = [view_vectors(camera, p)] + [light_vectors(L, p) for L in lights]
+    g = np.zeros(int(hit.sum()), bool)
+    for v in vecs:
+        v = v / np.maximum(np.linalg.norm(v, axis=1), 1e-300)[:, None]
+        g |= np.abs(np.einsum("ij,ij->i", n, v)) <= cos_tol
+    out[hit] = g
+    return out

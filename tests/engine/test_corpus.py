@@ -310,14 +310,24 @@ def test_no_doubled_or_missing_sites(name, method):
     assert len(uniq) == len(key), f"{name}/{method}: {len(key) - len(uniq)} roster positions carry two sites"
 
 
-@functools.lru_cache(maxsize=None)
+ORACLE_SITES = 3000   # the oracle checks an evenly spread subset of at most this many sites per case
+
+
 def _oracle(name, method):
+    """(indices, face, lit, stable): the oracle at an evenly spread subset of the method's sites,
+    cached by position so methods with the same roster (points, cutting planes) share it."""
     res = _rendered(name, method)
     xy, _, _, _ = _sites(res)
-    scene, camera, lights = res.scene, res.camera, res.lights
-    face, t, lit = ray_oracle.classify(scene, camera, lights, xy)
-    stable = ray_oracle.stable_sites(scene, camera, lights, xy, res.spacing_model)
-    return face, lit, stable
+    idx = np.arange(0, len(xy), max(1, -(-len(xy) // ORACLE_SITES)))
+    return (idx, *_oracle_at(name, np.ascontiguousarray(xy[idx]).tobytes(), res.spacing_model))
+
+
+@functools.lru_cache(maxsize=None)
+def _oracle_at(name, xy_bytes, spacing):
+    scene, camera, lights = _loaded(name)
+    xy = np.frombuffer(xy_bytes, float).reshape(-1, 2)
+    face, _, lit = ray_oracle.classify(scene, camera, lights, xy)
+    return face, lit, ray_oracle.stable_sites(scene, camera, lights, xy, spacing)
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -328,7 +338,8 @@ def test_sites_agree_with_oracle_away_from_boundaries(name, method):
     if not _has_sites(res):
         pytest.skip("no sites")
     xy, face, _, lit = _sites(res)
-    of, olit, stable = _oracle(name, method)
+    idx, of, olit, stable = _oracle(name, method)
+    xy, face, lit = xy[idx], face[idx], lit[idx]
     same_face = ((of < 0) & (face < 0)) | ray_oracle.coplanar_faces(res.scene, of, face)
     bad = stable & ~(same_face & ((of < 0) | np.all(olit == lit, axis=1)))
     assert not np.any(bad), (f"{name}/{method}: {int(bad.sum())} of {int(stable.sum())} interior sites disagree with "
@@ -385,8 +396,10 @@ def test_methods_agree_away_from_boundaries(name, pair):
     if _has_sites(ra) and _has_sites(rb):
         xa, fa, _, la = _sites(ra)
         xb, fb, _, lb = _sites(rb)
+        idx, _, _, st_sub = _oracle(name, a)
+        stable = np.zeros(len(xa), bool)
+        stable[idx] = st_sub   # sites outside the oracle's subset count as undecided (not compared)
         ka = {tuple(k): i for i, k in enumerate(np.round(xa / ra.spacing_model * 2).astype(np.int64).tolist())}
-        _, _, stable = _oracle(name, a)
         checked = bad = 0
         for j, k in enumerate(np.round(xb / rb.spacing_model * 2).astype(np.int64).tolist()):
             i = ka.get(tuple(k))

@@ -13,7 +13,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 import ray_oracle
@@ -31,8 +31,23 @@ UNDECIDED = 1e-6
 
 
 def profile(n):
-    return settings(max_examples=4 * n if EXPLORE else n, deadline=None, derandomize=not EXPLORE,
+    # In CI no shrinking: a failure is reported at once with its example (shrinking a render takes minutes).
+    phases = list(Phase) if EXPLORE else [Phase.explicit, Phase.reuse, Phase.generate]
+    return settings(max_examples=4 * n if EXPLORE else n, deadline=None, derandomize=not EXPLORE, phases=phases,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large], print_blob=True)
+
+
+# Known engine behaviour, reported to the owners (docs/robustness.md); strict, so a fix shows up.
+KNOWN = {
+    ("rigid", "light-rays"): "random light rays are drawn in the world frame: a rotation changes the sample",
+    ("rigid", "cutting-planes"): "cutting planes: H under a point light moves by ~2e-7 under a rigid motion "
+                                 "(interval H not evaluated at the site); reported to the cutting-planes owner",
+}
+
+
+def methods_for(prop):
+    return [pytest.param(m, marks=pytest.mark.xfail(strict=True, reason=KNOWN[(prop, m)])) if (prop, m) in KNOWN
+            else m for m in METHODS]
 
 
 # ---- random scenes -------------------------------------------------------------------------------
@@ -170,12 +185,15 @@ def assert_same_sites(ra, rb, scale=1.0, face_map=None):
     if np.any(diff):
         k = ib[diff]
         stable = ray_oracle.stable_sites(rb.scene, rb.camera, rb.lights, xb[k], UNDECIDED * ext)
-        assert not np.any(stable), (f"{int(stable.sum())} decided sites changed, first at {xb[k][stable][0].tolist()}: "
-                                    f"face {mapped[diff][stable][0]}->{fb[k][stable][0]}")
+        if np.any(stable):
+            j = np.nonzero(diff)[0][np.nonzero(stable)[0][0]]
+            pytest.fail(f"{int(stable.sum())} decided sites changed, first at {xb[ib[j]].tolist()}: face "
+                        f"{mapped[j]}->{fb[ib[j]]}, lit {la[ia[j]].tolist()}->{lb[ib[j]].tolist()}, "
+                        f"H {ha[ia[j]]:.12g}->{hb[ib[j]]:.12g}")
 
 
 # ---- the properties ------------------------------------------------------------------------------
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", methods_for("rigid"))
 @profile(6)
 @given(case=scenes(), R=rotations(), T=st.tuples(*(st.floats(-50, 50) for _ in range(3))))
 def test_rigid_motion_changes_nothing(method, case, R, T):
