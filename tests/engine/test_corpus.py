@@ -22,7 +22,17 @@ CORPUS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))
 PATHS = sorted(glob.glob(os.path.join(CORPUS, "*.json")))
 NAMES = [os.path.splitext(os.path.basename(p))[0] for p in PATHS]
 METHODS = sorted(render_mod.METHODS)
-XFAIL = {}   # (case, method) -> reason, for engine bugs reported to their owners
+# Engine bugs the corpus found and reported to their owners: test id -> reason. Each is a strict xfail,
+# so the test fails again (XPASS) the day the engine is fixed and the entry must go.
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus_known_failures.json"), encoding="utf-8") as _fh:
+    KNOWN_FAILURES = json.load(_fh)
+
+
+@pytest.fixture(autouse=True)
+def _known_failure(request):
+    reason = KNOWN_FAILURES.get(request.node.name)
+    if reason:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
 
 
 def _doc(name):
@@ -56,8 +66,7 @@ ERR_NAMES = [n for n in NAMES if _expect(n).get("error")]
 
 
 def _xfail(name, method):
-    if (name, method) in XFAIL:
-        pytest.xfail(XFAIL[(name, method)])
+    """Kept for readability at each test's start; known failures are marked by the fixture above."""
 
 
 def _extent(res):

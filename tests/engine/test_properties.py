@@ -42,6 +42,11 @@ KNOWN = {
     ("rigid", "light-rays"): "random light rays are drawn in the world frame: a rotation changes the sample",
     ("rigid", "cutting-planes"): "cutting planes: H under a point light moves by ~2e-7 under a rigid motion "
                                  "(interval H not evaluated at the site); reported to the cutting-planes owner",
+    ("rigid", "lines"): "shadow outlines (engine/shadows.py) change length under a rigid motion (1.37 vs 1.60)",
+    ("rigid", "points"): "shadow outlines (engine/shadows.py) change length under a rigid motion (1.67 vs 3.03)",
+    ("qi", "lines"): "a visible piece (QI 0) where the direct ray count at its midpoint is 1; reported to lines",
+    ("qi", "light-rays"): "the same lines QI disagreement (light-rays draws the lines method's outline)",
+    ("tiny", "points"): "the visible outline's length changes by 1.4% under a 1e-9 vertex move (lines outline)",
 }
 
 
@@ -245,7 +250,8 @@ def test_reordering_faces_and_vertices_changes_nothing(method, case, seed):
 QI_METHODS = [m for m in METHODS if m != "wireframe"]
 
 
-@pytest.mark.parametrize("method", QI_METHODS or ["(none yet)"])
+@pytest.mark.parametrize("method", [m for m in methods_for("qi") if not (isinstance(m, str) and m == "wireframe")]
+                         if QI_METHODS else ["(none yet)"])
 @profile(8)
 @given(case=scenes())
 def test_qi_equals_direct_ray_count(method, case):
@@ -329,7 +335,7 @@ def test_methods_agree_away_from_boundaries(case):
                 assert lit[j].tolist() == olit[i].tolist(), f"{m}: site {xy[i].tolist()} lit {lit[j]} vs {olit[i]}"
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", methods_for("tiny"))
 @profile(6)
 @given(case=scenes(), which=st.integers(0, 7), direction=st.tuples(*(st.floats(-1, 1) for _ in range(3))))
 def test_tiny_vertex_move_changes_only_symbols_at_its_boundaries(method, case, which, direction):
