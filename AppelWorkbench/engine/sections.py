@@ -17,8 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .core import core, f64, i32
+from .errors import InputError
 from .halftone import row_sites, row_values
 from .shading import kept_lights, needs_shadow_rays, spot_lighting, spot_tone
+
+MAX_LIGHTS = 32   # lit state per light travels as one 32-bit mask per interval
 
 
 @dataclass
@@ -69,6 +72,9 @@ def facing_table(scene, camera, lights, ctx=None):
 
 def cut_rows(scene, camera, lights, spacing, row_first, row_last, ctx=None, threads=2, facing=None):
     """Run the cutting planes for rows row_first..row_last (y = k * spacing): exact RowIntervals."""
+    if len(lights) > MAX_LIGHTS:
+        raise InputError(f"the cutting-plane method takes at most {MAX_LIGHTS} lights, got {len(lights)}; "
+                         "drop some --light/--point-light options or use --method points")
     verts, normals = view_geometry(scene, camera)
     if facing is None:
         facing = facing_table(scene, camera, lights, ctx)

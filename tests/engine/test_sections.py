@@ -214,3 +214,11 @@ def test_cutting_planes_agree_with_method_points(name):
     near = _near_boundary(scene, camera, lights, a["xy"][bad], np.min(np.diff(np.unique(a["xy"][:, 1])))) \
         if len(bad) else np.zeros(0, bool)
     assert near.all(), f"disagreements away from boundaries at {a['xy'][bad[~near]][:10].tolist()}"
+
+
+def test_more_lights_than_the_mask_holds_is_a_one_line_input_error():
+    from AppelWorkbench.engine.errors import InputError
+
+    lights = [Light(direction=(0.1 * i, 0.2, 1.0)) for i in range(33)]
+    with pytest.raises(InputError, match="at most 32 lights"):
+        render(primitives.box(), ORTHO, lights, RenderSettings(method="cutting-planes"))

@@ -313,6 +313,8 @@ nb::tuple CutSectionsPy(InArray<double> vertices, InArray<int32_t> loopVerts, In
   s["shadow_candidates"] = stats.shadowCandidates;
   s["grid_faces"] = stats.gridFaces;
   s["grid_cells"] = stats.gridCells;
+  s["setup_s"] = stats.setupSeconds;
+  s["rows_s"] = stats.rowsSeconds;
   return nb::make_tuple(ToNumpy(std::move(row), {n}), ToNumpy(std::move(u), {n, 2}), ToNumpy(std::move(face), {n}),
                         ToNumpy(std::move(lit), {n}), s);
 }

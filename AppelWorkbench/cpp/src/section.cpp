@@ -3,6 +3,7 @@
 #include "appel/section.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -389,6 +390,7 @@ void LitParts(const Context& c, int li, const Point3& a, const Point3& b, int32_
     sby0 = std::min(ay, by) - pad; sby1 = std::max(ay, by) + pad;
   }
   const double sideTol = 1e-12 * Length(e1) * Length(e2);
+  sc.stats.gridFaces += sc.candidates.size();
   for (int32_t f : sc.candidates) {
     if (c.Degenerate(f)) continue;
     const double* fc = &c.faceCentre[3 * static_cast<size_t>(f)];
@@ -559,6 +561,14 @@ void BuildGrid(const Context& c, const SectionLight& L, LightGrid* g) {
     if (inserts <= budget) break;
   }
   const size_t nCells = static_cast<size_t>(g->nx) * g->ny;
+  // Insert faces in the order of their first cell, so the writes stay local in memory.
+  std::vector<size_t> order(s.nFaces);
+  std::vector<int64_t> firstCell(s.nFaces, 0);
+  for (size_t f = 0; f < s.nFaces; ++f) {
+    order[f] = f;
+    if (has[f]) firstCell[f] = static_cast<int64_t>(g->CellY(box[4 * f + 1])) * g->nx + g->CellX(box[4 * f]);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return firstCell[x] < firstCell[y]; });
   g->cellStart.assign(nCells + 1, 0);
   for (int pass = 0; pass < 2; ++pass) {
     std::vector<int64_t> fill;
@@ -567,7 +577,7 @@ void BuildGrid(const Context& c, const SectionLight& L, LightGrid* g) {
       g->cellFaces.resize(g->cellStart[nCells]);
       fill.assign(g->cellStart.begin(), g->cellStart.end() - 1);
     }
-    for (size_t f = 0; f < s.nFaces; ++f) {
+    for (size_t f : order) {
       if (!has[f]) continue;
       int i0 = g->CellX(box[4 * f]), i1 = g->CellX(box[4 * f + 2]);
       int j0 = g->CellY(box[4 * f + 1]), j1 = g->CellY(box[4 * f + 3]);
@@ -664,6 +674,7 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
   const int64_t nRows = st.rowLast - st.rowFirst + 1;
   if (nRows <= 0 || scene.nFaces == 0) return Status::Ok;
 
+  const auto t0 = std::chrono::steady_clock::now();
   Context c{scene, lights, facing, st, {}, {}, {}, {}};
   if (st.perspective) {
     c.w.resize(scene.nVertices);
@@ -703,6 +714,10 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
       }
     }
   }
+  // Fill the buckets in the order of each edge's first row, so the writes stay local in memory.
+  std::vector<int64_t> byFirst(edges.size());
+  for (size_t e = 0; e < edges.size(); ++e) byFirst[e] = static_cast<int64_t>(e);
+  std::stable_sort(byFirst.begin(), byFirst.end(), [&](int64_t x, int64_t y) { return eFirst[x] < eFirst[y]; });
   std::vector<int64_t> rowStart(nRows + 1, 0);
   for (size_t e = 0; e < edges.size(); ++e)
     for (int64_t r = eFirst[e]; r <= eLast[e]; ++r) ++rowStart[r + 1];
@@ -710,8 +725,8 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
   std::vector<int64_t> bucket(rowStart[nRows]);
   {
     std::vector<int64_t> fill(rowStart.begin(), rowStart.end() - 1);
-    for (size_t e = 0; e < edges.size(); ++e)
-      for (int64_t r = eFirst[e]; r <= eLast[e]; ++r) bucket[fill[r]++] = static_cast<int64_t>(e);
+    for (int64_t e : byFirst)
+      for (int64_t r = eFirst[e]; r <= eLast[e]; ++r) bucket[fill[r]++] = e;
   }
   // Face boxes, to reject faces a light plane cannot meet before any exact test.
   c.faceCentre.assign(3 * scene.nFaces, 0.0);
@@ -739,6 +754,7 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
 
   std::vector<std::vector<RowInterval>> perRow(nRows);
   SectionStats total;
+  const auto t1 = std::chrono::steady_clock::now();
   const int threads = std::max(1, st.threads);
 #pragma omp parallel num_threads(threads)
   {
@@ -759,6 +775,9 @@ Status CutSections(const SectionScene& scene, const std::vector<SectionLight>& l
       total.gridCells += sc.stats.gridCells;
     }
   }
+  const auto t2 = std::chrono::steady_clock::now();
+  total.setupSeconds = std::chrono::duration<double>(t1 - t0).count();
+  total.rowsSeconds = std::chrono::duration<double>(t2 - t1).count();
   size_t n = 0;
   for (const auto& r : perRow) n += r.size();
   out->reserve(n);

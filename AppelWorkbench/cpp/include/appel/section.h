@@ -69,6 +69,8 @@ struct SectionStats {
   uint64_t shadowCandidates = 0;// faces cut by those planes (after the light-space grid and box tests)
   uint64_t gridFaces = 0;       // faces the light-space grid offered (before the box tests)
   uint64_t gridCells = 0;       // grid cells visited
+  double setupSeconds = 0;      // edges, row buckets, face boxes, light grids
+  double rowsSeconds = 0;       // the rows (wall clock)
 };
 
 /// facing: (nFaces * nLights) bytes, 1 where the side of face f the eye sees is turned toward light i
