@@ -20,6 +20,9 @@ CASES = {
                                       [Light(position=(-2.5, -2.0, 4.0)), Light(direction=(0.3, -0.8, 0.6), intensity=2)]),
     "fig14-light-through-opening": (fig14_scene(), ORTHO, [Light(direction=(0.15, 0.25, 1.0))]),
     "fig14-persp": (fig14_scene(), Camera.perspective((6.0, -7.0, 6.0), (0, 0, 0.5)), [Light(position=(0.5, 0.8, 6.0))]),
+    # A point light among the faces (under the plate): no light-space grid, every face is a candidate.
+    "fig14-light-among-faces": (fig14_scene(), Camera.perspective((5.0, -6.0, 2.0), (0, 0, 0.5)),
+                                [Light(position=(1.0, -0.3, 0.6))]),
     "sheet-two-sided": (sheet_and_box_scene(), Camera.orthographic((0.9, -1.4, 0.7)),
                         [Light(direction=(-0.4, 0.3, 1.0)), Light(direction=(0.2, 0.9, -0.3), intensity=0.7)]),
     "sphere-on-plate": (primitives.combine([
