@@ -6,7 +6,8 @@ eye ray and one shadow ray per light for every spot (time ~ resolution^2); cutti
 row proportional to the faces each row plane meets (~ resolution^1), plus filling the spots' symbols.
 
 Both methods run in the same process on the same roster, one thread each, outlines excluded (they are
-the same code for both). Timed: points = BVH build + eye rays + shadow rays + tone; cutting planes =
+the same code for both). The figure is the process CPU time (one thread, so it is the method's own
+work; the shared machine's load inflates wall time several-fold), wall time is kept beside it. Timed: points = BVH build + eye rays + shadow rays + tone; cutting planes =
 light grids + row planes + light planes + sites + tone. The share of spots both classify identically
 (face id, lit per light) is reported at each resolution.
 
@@ -72,18 +73,20 @@ def context(scene, camera, lights, spi, threads):
 
 def time_points(scene, camera, lights, spi, threads):
     ctx = context(scene, camera, lights, spi, threads)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     rays = RayScene(scene, threads)
     ctx.timings["points_bvh"] = time.perf_counter() - t0
     sites = points.shade_roster(ctx, rays)
-    return time.perf_counter() - t0, sites, ctx.timings
+    ctx.timings["wall"] = time.perf_counter() - t0
+    return time.process_time() - c0, sites, ctx.timings
 
 
 def time_sections(scene, camera, lights, spi, threads):
     ctx = context(scene, camera, lights, spi, threads)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     sections.shade_rows(ctx)
-    return time.perf_counter() - t0, ctx.sites, ctx.intervals, ctx.timings
+    ctx.timings["wall"] = time.perf_counter() - t0
+    return time.process_time() - c0, ctx.sites, ctx.intervals, ctx.timings
 
 
 def slope(x, y):
@@ -114,7 +117,7 @@ def run_case(name, scene, camera, lights, resolutions, threads, repeat):
                "agreement": float(same.mean()), "stats": ivs.stats,
                "points_parts_s": {k: round(v, 4) for k, v in tim_p.items()},
                "sections_parts_s": {k: round(v, 4) for k, v in tim_s.items()}}
-        print(f"  {name:8s} {spi:4d} spi  {row['spots']:9d} spots  points {tp:8.3f} s  cutting planes {ts:8.3f} s"
+        print(f"  {name:8s} {spi:4d} spi  {row['spots']:9d} spots  points {tp:8.3f} s  cutting planes {ts:8.3f} s (CPU)"
               f"  ratio {tp / ts:6.2f}  agree {row['agreement']:.4%}", flush=True)
         rows.append(row)
         del sp, ss, ivs
@@ -140,7 +143,7 @@ def plot(result, path):
         ax.loglog(spi, [r["sections_s"] for r in case["runs"]], "--" + mark, color=colour, mfc="white",
                   label=f"{case['scene']}: cutting planes (slope {case['slope_sections']:.2f})")
     ax.set_xlabel("symbols per inch on an A3 sheet")
-    ax.set_ylabel("time, one thread (s)")
+    ax.set_ylabel("CPU time, one thread (s)")
     ax.set_title("Point-by-point vs cutting planes (Appel 1968, Fig. 6 vs Fig. 9)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
