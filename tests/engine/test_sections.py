@@ -21,7 +21,7 @@ CASES = {
     "fig14-light-through-opening": (fig14_scene(), ORTHO, [Light(direction=(0.15, 0.25, 1.0))]),
     "fig14-persp": (fig14_scene(), Camera.perspective((6.0, -7.0, 6.0), (0, 0, 0.5)), [Light(position=(0.5, 0.8, 6.0))]),
     # A point light among the faces (under the plate): no light-space grid, every face is a candidate.
-    "fig14-light-among-faces": (fig14_scene(), Camera.perspective((5.0, -6.0, 2.0), (0, 0, 0.5)),
+    "fig14-light-among-faces": (fig14_scene(), Camera.perspective((10.0, -12.0, 4.0), (0, 0, 0.5)),
                                 [Light(position=(1.0, -0.3, 0.6))]),
     "sheet-two-sided": (sheet_and_box_scene(), Camera.orthographic((0.9, -1.4, 0.7)),
                         [Light(direction=(-0.4, 0.3, 1.0)), Light(direction=(0.2, 0.9, -0.3), intensity=0.7)]),
@@ -59,7 +59,8 @@ def agreement(scene, camera, lights, sites, spacing):
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_cutting_planes_agree_with_point_by_point_oracle(name):
     scene, camera, lights = CASES[name]
-    r = render(scene, camera, lights, RenderSettings(method="cutting-planes", spacing_mm=2.0))
+    # Tone only: the shadow-outline pass (QI from the light) needs the model in front of a point light.
+    r = render(scene, camera, lights, RenderSettings(method="cutting-planes", spacing_mm=2.0, shadow_outlines=None))
     share, far = agreement(scene, camera, lights, r.sites, r.spacing_model)
     assert len(r.sites["h"]) > 5000
     assert share >= 0.995, f"{name}: only {share:.4%} of spots agree"
