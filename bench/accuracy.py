@@ -36,6 +36,9 @@ GENERIC_TARGET = (0.01234567, 0.03456789, 0.0)
 # Rows at 0.3 rad to the scenes' edges: axis-aligned rectangles whose sides are multiples of the spacing
 # would otherwise be counted exactly at every spacing and show no convergence at all.
 GENERIC_UP = (float(np.sin(0.3)), float(np.cos(0.3)), 0.0)
+# Tessellation sweeps: (linear deflection mm, angular deflection rad), both refined together.
+TESS_QUICK = [(1.0, 0.8), (0.1, 0.3), (0.02, 0.1)]
+TESS_FULL = [(1.0, 0.8), (0.3, 0.5), (0.1, 0.3), (0.05, 0.2), (0.02, 0.1), (0.01, 0.05)]
 SHADING = [m for m in ("points", "cutting-planes") if m in METHODS]
 
 
@@ -150,24 +153,39 @@ def study_threads(rows, quick):
                              time_s=res.timings.get("method_total", dt), memory_mb=mem, note=""))
 
 
+def step_case():
+    """A unit box on a plate with a low step beside it: its shadow outline runs over the step's edges
+    and part of it is hidden from the eye behind the box, so segments end mid-way."""
+    from AppelWorkbench.engine.scene import KIND_SOLID
+    bv, bf = primitives.box_polygons((0, 0, 0), (1, 1, 1))
+    sv, sf = primitives.box_polygons((1.3, -0.5, 0), (1.6, 1.5, 0.3))
+    pv, pf = primitives.quad_polygons([[-3, -3, 0], [3, -3, 0], [3, 3, 0], [-3, 3, 0]])
+    scene = primitives.combine([(bv, bf, SceneObject("Box", KIND_SOLID)), (sv, sf, SceneObject("Step", KIND_SOLID)),
+                                (pv, pf, SceneObject("Plate", KIND_SHEET))])
+    camera = Camera.orthographic((1.0, -1.2, 0.9), up=(0, 0, 1), target=(0.5, 0.5, 0.3))
+    return scene, camera, [Light(direction=(-1.0, 0.35, 1.2))]
+
+
 def study_shadow_outlines(rows, quick):
     try:
         from AppelWorkbench.engine import shadows
     except ImportError:
         return
-    scene, camera, lights, faces, exact = box_on_plate_case()
-    ref, _, _ = _measure(lambda: shadows.shadow_outlines(scene, camera, lights, method="exact"))
-    ref = np.asarray(ref, float).reshape(-1, 4)
-    lengths = [0.1, 0.05, 0.02] if quick else [0.1, 0.05, 0.02, 0.01, 0.005]
-    for L in lengths:
-        seg, dt, mem = _measure(lambda: shadows.shadow_outlines(scene, camera, lights, method="segments",
-                                                                segment_length=L))
-        rows.append(dict(study="shadow_outline", scene="box_on_plate", method="segments",
-                         parameter="segment_length", value=L, error=_hausdorff(seg, ref), error_unit="model mm",
-                         time_s=dt, memory_mb=mem, note=f"{len(np.asarray(seg).reshape(-1, 4))} segments"))
-    _, dt, mem = _measure(lambda: shadows.shadow_outlines(scene, camera, lights, method="exact"))
-    rows.append(dict(study="shadow_outline", scene="box_on_plate", method="exact", parameter="segment_length",
-                     value=0.0, error=0.0, error_unit="model mm", time_s=dt, memory_mb=mem, note="the reference"))
+    for name, case in (("box_on_plate", lambda: box_on_plate_case()[:3]), ("step", step_case)):
+        scene, camera, lights = case()
+        ref, t_exact, mem_exact = _measure(lambda: shadows.shadow_outlines(scene, camera, lights, method="exact"))
+        ref = np.asarray(ref, float).reshape(-1, 4)
+        lengths = [0.2, 0.1, 0.05, 0.02] if quick else [0.2, 0.1, 0.05, 0.02, 0.01, 0.005]
+        for L in lengths:
+            seg, dt, mem = _measure(lambda: shadows.shadow_outlines(scene, camera, lights, method="segments",
+                                                                    segment_length=L))
+            rows.append(dict(study="shadow_outline", scene=name, method="segments",
+                             parameter="segment_length", value=L, error=_hausdorff(seg, ref),
+                             error_unit="model mm", time_s=dt, memory_mb=mem,
+                             note=f"{len(np.asarray(seg).reshape(-1, 4))} segments"))
+        rows.append(dict(study="shadow_outline", scene=name, method="exact", parameter="segment_length", value=0.0,
+                         error=0.0, error_unit="model mm", time_s=t_exact, memory_mb=mem_exact,
+                         note="the reference"))
 
 
 def _sample(seg, step):
@@ -240,34 +258,27 @@ def study_tessellation(rows, quick):
         sys.path.append("/usr/lib/freecad-python3/lib")
         import FreeCAD  # noqa: F401  (must come before Part: importing Part first crashes 0.20.2)
         import Part  # noqa: F401
-        from AppelWorkbench.app import extract
-    except Exception as e:  # FreeCAD or the extractor missing: the study says so
+    except Exception as e:  # FreeCAD missing: the study says so
         rows.append(dict(study="tessellation", scene="-", method="-", parameter="-", value=0, error=float("nan"),
                          error_unit="-", time_s=0, memory_mb=0, note=f"skipped: {e}"))
         return
     import Part
+    from AppelWorkbench.app.extract import ShapeItem, Tessellation, extract_shapes
     shape = Part.makeCylinder(10, 20).fuse(Part.makeSphere(8, __import__("FreeCAD").Vector(0, 0, 20)))
     exact = shape.Area
-    for lin in ([1.0, 0.3, 0.1] if quick else [1.0, 0.5, 0.3, 0.1, 0.05, 0.02]):
-        fn = getattr(extract, "scene_from_shapes", None) or getattr(extract, "scene_from_shape", None)
-        if fn is None:
-            return
-        try:
-            scene, dt, mem = _measure(lambda: fn([shape], linear_deflection=lin, angular_deflection=0.5)
-                                      if fn.__name__ == "scene_from_shapes" else
-                                      fn(shape, linear_deflection=lin, angular_deflection=0.5))
-        except TypeError:
-            return
-        scene = scene[0] if isinstance(scene, tuple) else scene
+    for lin, ang in (TESS_QUICK if quick else TESS_FULL):
+        scene, dt, mem = _measure(lambda: extract_shapes([ShapeItem("Part", shape.copy(), "Part")],
+                                                         Tessellation(linear=lin, angular=ang)))
         err = abs(float(scene.face_areas().sum()) - exact) / exact
         rows.append(dict(study="tessellation", scene="cylinder+sphere", method="meshFromShape",
-                         parameter="linear_deflection", value=lin, error=err, error_unit="relative area",
+                         parameter="linear_deflection (angular)", value=f"{lin} ({ang})", error=err,
+                         error_unit="relative area",
                          time_s=dt, memory_mb=mem, note=f"{len(scene.triangles)} triangles"))
 
 
 def study_visible_lines(rows, quick):
     """Visible-line error of quantitative invisibility against OpenCASCADE's exact hidden lines, as the
-    tessellation of a curved part gets finer: the length of ours not within 0.05 mm of OCCT's visible
+    tessellation of a curved part gets finer (tangent edges drawn on both sides: OCCT's Rg1Line): the length of ours not within 0.05 mm of OCCT's visible
     edges plus the length of theirs not within 0.05 mm of ours, over OCCT's total visible length."""
     try:
         from AppelWorkbench.engine import visibility
@@ -284,6 +295,8 @@ def study_visible_lines(rows, quick):
         return
     shape = Part.Shape()
     shape.read(path)
+    # Solids only: STEP files may carry free construction edges that reflectLines draws though they bound nothing.
+    shape = Part.makeCompound(shape.Solids) if shape.Solids else shape
     view = (1.0, 1.0, 1.0)
     ref = []
     for et in ("Sharp", "OutLine", "Rg1Line"):
@@ -297,15 +310,15 @@ def study_visible_lines(rows, quick):
     ref_len = float(np.hypot(ref[:, 2] - ref[:, 0], ref[:, 3] - ref[:, 1]).sum())
     camera = Camera.orthographic(view, up=(0, 0, 1), target=(0, 0, 0))
     tol = 0.05
-    for lin in ([0.2, 0.05, 0.02] if quick else [0.5, 0.2, 0.1, 0.05, 0.02, 0.01]):
-        scene = extract_shapes([ShapeItem("Part", shape.copy(), "Part")], Tessellation(linear=lin, angular=0.5))
-        lines, dt, mem = _measure(lambda: visibility.visible_lines(scene, camera, hidden=False))
+    for lin, ang in (TESS_QUICK if quick else TESS_FULL):
+        scene = extract_shapes([ShapeItem("Part", shape.copy(), "Part")], Tessellation(linear=lin, angular=ang))
+        lines, dt, mem = _measure(lambda: visibility.visible_lines(scene, camera, hidden=False, tangent=True))
         ours = np.asarray(lines["outline"], float).reshape(-1, 4)
         pa, wa = _sample_weighted(ours, 0.01)
         pb, wb = _sample_weighted(ref, 0.01)
         miss = wa[_dist_to_segments(pa, ref) > tol].sum() + wb[_dist_to_segments(pb, ours) > tol].sum()
         rows.append(dict(study="visible_lines", scene="face_recognition_sample_part", method="lines",
-                         parameter="linear_deflection", value=lin, error=float(miss / ref_len),
+                         parameter="linear_deflection (angular)", value=f"{lin} ({ang})", error=float(miss / ref_len),
                          error_unit="length fraction", time_s=dt, memory_mb=mem,
                          note=f"{len(scene.triangles)} triangles; tolerance {tol} mm; OCCT visible {ref_len:.1f} mm"))
 
