@@ -9,7 +9,7 @@ CORE      := AppelWorkbench/_appel$(EXT)
 CPP_SRC   := $(shell find AppelWorkbench/cpp tests/cpp -name '*.cpp' -o -name '*.h') CMakeLists.txt
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: all deps venv build demo test test-cpp test-engine test-freecad test-sanitize fuzz bench clean gallery bench-venv bench-rays bench-plot
+.PHONY: all deps venv build demo test test-cpp test-engine test-freecad test-sanitize fuzz bench clean gallery bench-venv bench-rays bench-plot bench-hlr test-hlr-full
 
 all: build
 
@@ -86,6 +86,14 @@ bench-venv: $(BENCH_VENV)/.stamp
 # Ray engine throughput against embreex on the same rays (bench/results/rays.json).
 bench-rays: build bench-venv
 	$(PY) bench/bench_rays.py
+
+# Hidden lines against OpenCASCADE's exact and polygonal HLR, shadow outlines, scaling (bench/results/hlr.json).
+bench-hlr: build
+	$(PY) bench/bench_hlr.py
+
+# The full OCCT comparison matrix (every model x view); make test runs one model.
+test-hlr-full: build
+	APPEL_HLR_FULL=1 $(VPY) -m pytest -q tests/freecad/test_hlr_occt.py
 
 # Pen-path optimization against vpype linesort (bench/results/plot.json).
 bench-plot: build bench-venv
