@@ -1,0 +1,217 @@
+"""Hidden-line removal speed: our QI core beside OpenCASCADE's exact and polygonal HLR, same views.
+
+Run: /usr/bin/python3 bench/bench_hlr.py [--quick]      writes bench/results/hlr.json
+Peers in the same run, same view: TechDraw.projectEx (exact HLRBRep) and Part.HLRBRep.PolyAlgo
+(polygonal, on the shape's own triangulation). Tessellation is timed separately (ours: extract_shapes;
+PolyAlgo's: shape.tessellate). Ours is single-threaded (the core uses one thread). Also: shadow
+outlines, exact vs segment by segment, and a scaling curve (time vs triangle count, 1k..1M) on a grid
+of spheres. Times are medians; the machine is shared by several jobs, so read the ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+from AppelWorkbench.engine import primitives, shadows, visibility  # noqa: E402
+from AppelWorkbench.engine.scene import Camera, Light, Scene, SceneObject  # noqa: E402
+
+MODELS = os.path.join(os.path.dirname(ROOT), "shared", "models")
+if not os.path.isdir(MODELS):
+    MODELS = "/work/shared/models"
+RESULTS = os.path.join(ROOT, "bench", "results", "hlr.json")
+VIEWS = [((1, 1, 1), (0, 0, 1)), ((1, -1, 0.5), (0, 0, 1)), ((0, 0, 1), (0, 1, 0)), ((-1, -2, 0.7), (0, 0, 1))]
+
+
+def median_time(fn, repeats):
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def view_aligned(FreeCAD, shape, camera, lin):
+    """A copy of the shape turned so the camera's frame is the world frame (Part.HLRBRep.PolyAlgo's
+    setProjector fails for any argument in FreeCAD 0.20.2, so it keeps its default projector along z),
+    meshed at the deflection. Returns (shape, tessellation seconds)."""
+    o, x, y, z = camera.frame()
+    m = FreeCAD.Matrix(*x, 0, *y, 0, *z, 0, 0, 0, 0, 1)
+    turned = shape.copy()
+    turned.transformShape(m)
+    t0 = time.perf_counter()
+    turned.tessellate(lin)
+    return turned, time.perf_counter() - t0
+
+
+def occt_poly(Part, turned):
+    pa = Part.HLRBRep.PolyAlgo()
+    pa.load(turned)
+    pa.setProjector()
+    pa.update()
+    h = Part.HLRBRep.PolyHLRToShape()
+    h.update(pa)
+    return h.vCompound()
+
+
+def bench_models(names, repeats):
+    from AppelWorkbench.app.extract import ShapeItem, Tessellation, extract_shapes
+    from AppelWorkbench.app.freecad_env import load_freecad
+    from AppelWorkbench.app.inputs import read_cad_shape
+
+    load_freecad()
+    import FreeCAD
+    import Part
+    import TechDraw
+
+    rows = []
+    for name in names:
+        shape = read_cad_shape(os.path.join(MODELS, name))
+        lin = 1e-3 * float(shape.BoundBox.DiagonalLength)
+        t_extract, scene = median_time(lambda: extract_shapes([ShapeItem("M", shape, "M")], Tessellation(linear=lin)),
+                                       repeats)
+        for view, up in VIEWS:
+            cam = Camera.orthographic(view, up=up)
+            t_ours, p = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True,
+                                                                          depth_tolerance=lin), repeats)
+            t_nocheck, _ = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True, check_every=0,
+                                                                             depth_tolerance=lin), repeats)
+            t_exact, _ = median_time(lambda: TechDraw.projectEx(shape, FreeCAD.Vector(*view)), repeats)
+            turned, t_tess = view_aligned(FreeCAD, shape, cam, lin)
+            try:
+                t_poly, vis = median_time(lambda: occt_poly(Part, turned), repeats)
+                poly_len = float(sum(e.Length for e in vis.Edges))
+            except Exception as e:  # PolyAlgo throws "Unknown C++ exception" on some meshes
+                t_poly, poly_len = float("nan"), f"failed: {e}"
+            row = {"model": name, "view": list(view), "triangles": int(len(scene.triangles)),
+                   "material_lines": int(p["stats"]["lines"]), "pieces": int(p["stats"]["pieces"]),
+                   "contours": int(p["stats"]["contours"]), "disagreements_reseeded": int(p["stats"]["disagreements"]),
+                   "ours_qi_s": t_ours, "ours_qi_without_recheck_s": t_nocheck,
+                   "occt_exact_projectEx_s": t_exact, "occt_polyalgo_s": t_poly,
+                   "ours_over_exact": t_ours / t_exact, "ours_over_polyalgo": t_ours / t_poly,
+                   "tessellation_ours_extract_s": t_extract, "tessellation_occt_tessellate_s": t_tess,
+                   "occt_polyalgo_visible_length": poly_len}
+            rows.append(row)
+            print(f"{name:34s} {str(view):18s} tris {row['triangles']:6d} ours {t_ours:7.4f}s (no recheck {t_nocheck:.4f}s) "
+                  f"exact {t_exact:7.3f}s poly {t_poly:7.3f}s  ours/exact {row['ours_over_exact']:.4f} "
+                  f"ours/poly {row['ours_over_polyalgo']:.4f}  reseeded {row['disagreements_reseeded']}", flush=True)
+    return rows
+
+
+def sphere_grid(n_spheres_side, n_lat, n_lon):
+    """n^3 UV spheres on a grid (spacing 1.6 diameters, so they hide one another), one object each."""
+    th = np.pi * np.arange(1, n_lat) / n_lat
+    ph = 2 * np.pi * np.arange(n_lon) / n_lon
+    ring = np.stack([np.sin(th)[:, None] * np.cos(ph), np.sin(th)[:, None] * np.sin(ph),
+                     np.cos(th)[:, None] * np.ones_like(ph)], axis=-1).reshape(-1, 3)
+    unit = np.concatenate([[[0, 0, 1]], ring, [[0, 0, -1]]])
+    nv = len(unit)
+    r = lambda i, j: 1 + (i - 1) * n_lon + (j % n_lon)
+    tris = []
+    for j in range(n_lon):
+        tris.append((0, r(1, j), r(1, j + 1)))
+        tris.append((nv - 1, r(n_lat - 1, j + 1), r(n_lat - 1, j)))
+    for i in range(1, n_lat - 1):
+        for j in range(n_lon):
+            tris.append((r(i, j), r(i + 1, j), r(i + 1, j + 1)))
+            tris.append((r(i, j), r(i + 1, j + 1), r(i, j + 1)))
+    tris = np.asarray(tris)
+    verts, faces, fobj, objs = [], [], [], []
+    k = 0
+    for a in range(n_spheres_side):
+        for b in range(n_spheres_side):
+            for c in range(n_spheres_side):
+                verts.append(unit + 3.2 * np.array([a, b, c]))
+                faces.extend([[list(t + k * nv)] for t in tris])
+                fobj.extend([k] * len(tris))
+                objs.append(SceneObject(f"S{k}"))
+                k += 1
+    patch = np.zeros(len(faces), np.int32)  # one smooth patch per sphere: inner edges are smooth
+    return Scene.from_polygons(np.concatenate(verts), faces, fobj, patch, objs)
+
+
+def bench_scaling(quick):
+    sizes = [(1, 16, 32), (2, 16, 32), (2, 32, 64), (3, 32, 64), (3, 48, 96), (4, 64, 128)]
+    if quick:
+        sizes = sizes[:4]
+    rows = []
+    for n, lat, lon in sizes:
+        t0 = time.perf_counter()
+        scene = sphere_grid(n, lat, lon)
+        t_build = time.perf_counter() - t0
+        cam = Camera.orthographic((1, 0.8, 0.6))
+        t, p = median_time(lambda: visibility.hidden_line_pieces(scene, cam), 3 if len(scene.triangles) < 3e5 else 1)
+        rows.append({"triangles": int(len(scene.triangles)), "edges": int(scene.n_edges),
+                     "contours": int(p["stats"]["contours"]), "pieces": int(p["stats"]["pieces"]),
+                     "qi_s": t, "scene_build_s": t_build, "us_per_triangle": 1e6 * t / len(scene.triangles)})
+        print(f"scaling: {rows[-1]}", flush=True)
+    return rows
+
+
+def hausdorff(a, b):
+    from scipy.spatial import cKDTree
+
+    def pts(s, step):
+        out = []
+        for x0, y0, x1, y1 in s:
+            m = max(1, int(np.ceil(np.hypot(x1 - x0, y1 - y0) / step)))
+            t = np.linspace(0, 1, m + 1)[:, None]
+            out.append(np.array([x0, y0]) + t * np.array([x1 - x0, y1 - y0]))
+        return np.concatenate(out)
+    pa, pb = pts(a, 0.001), pts(b, 0.001)
+    return float(max(cKDTree(pb).query(pa)[0].max(), cKDTree(pa).query(pb)[0].max()))
+
+
+def bench_shadows(repeats):
+    rows = []
+    scene = primitives.box_on_plate()
+    cam = Camera.orthographic((-0.1, -0.15, 1), up=(0, 1, 0))
+    light = Light(direction=(1, 0.5, 2))
+    for seg in (0.005, 0.05):
+        t_ex, ex = median_time(lambda: shadows.shadow_outlines(scene, cam, [light], "exact"), repeats)
+        t_sg, sg = median_time(lambda: shadows.shadow_outlines(scene, cam, [light], "segments", seg), repeats)
+        rows.append({"scene": "box_on_plate", "segment_length": seg, "exact_s": t_ex, "segments_s": t_sg,
+                     "segments": int(len(sg)), "hausdorff": hausdorff(ex, sg)})
+        print(f"shadows: {rows[-1]}", flush=True)
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one model, fewer repeats, smaller scaling curve")
+    args = ap.parse_args(argv)
+    repeats = 1 if args.quick else 3
+    names = ["as1-oc-214.stp"] if args.quick else ["as1-oc-214.stp", "as1_pe_203.stp"]
+    out = {"machine": f"{os.cpu_count()} cores (shared)", "threads_ours": 1,
+           "models": bench_models(names, repeats), "shadows": bench_shadows(repeats),
+           "scaling": bench_scaling(args.quick)}
+    m = out["models"]
+    def med(key, n):
+        v = [r[key] for r in m if r["model"] == n and r[key] == r[key]]
+        return statistics.median(v) if v else None
+    out["summary"] = {n: {"ours_over_exact_median": med("ours_over_exact", n),
+                          "ours_over_polyalgo_median": med("ours_over_polyalgo", n),
+                          "ours_without_recheck_over_polyalgo_median": statistics.median(
+                              [r["ours_qi_without_recheck_s"] / r["occt_polyalgo_s"] for r in m
+                               if r["model"] == n and r["occt_polyalgo_s"] == r["occt_polyalgo_s"]] or [float("nan")])}
+                      for n in names}
+    os.makedirs(os.path.dirname(RESULTS), exist_ok=True)
+    with open(RESULTS, "w") as fh:
+        json.dump(out, fh, indent=1)
+    print(json.dumps(out["summary"], indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
