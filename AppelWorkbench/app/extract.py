@@ -74,6 +74,7 @@ def extract_shapes(items, tessellation: Tessellation = Tessellation()) -> Scene:
                                 acc.objects, triangles=np.concatenate(acc.triangles),
                                 tri_face=np.asarray(acc.tri_face, np.int32), tangent_pairs=acc.tangent)
     scene.warnings[:0] = acc.warnings
+    scene.tessellation_deflection = float(linear)  # hidden lines: parts touching on curved faces (visibility.py)
     return scene
 
 

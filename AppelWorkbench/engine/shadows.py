@@ -13,7 +13,7 @@ import numpy as np
 from .core import core, f64
 from .errors import InputError
 from .scene import Camera, Scene
-from .visibility import frame_arrays, mesh_arrays, raise_for_status
+from .visibility import _tol, default_depth_tolerance, frame_arrays, mesh_arrays, raise_for_status
 
 METHODS = ("exact", "segments")
 
@@ -33,7 +33,7 @@ def shadow_outline_pieces(scene: Scene, camera: Camera, light, method="exact", s
     vec = light.position if light.is_point else light.direction
     xy, model, recv, stats, status = core("shadow_outlines").shadow_outlines(
         *mesh_arrays(scene), frame, dist, f64(vec), bool(light.is_point), f64(scene.center()),
-        method == "exact", float(segment_length), -1.0 if depth_tolerance is None else float(depth_tolerance))
+        method == "exact", float(segment_length), _tol(default_depth_tolerance(scene, depth_tolerance)))
     raise_for_status(status)
     return {"xy": xy, "model": model, "receiver": recv, "stats": stats}
 

@@ -88,9 +88,20 @@ def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=
     modes = line_modes(scene, tangent) if modes is None else np.ascontiguousarray(modes, dtype=np.uint8)
     edge, t, qi, xy, contour, stats, status = core("hidden_lines").hidden_lines(
         *mesh_arrays(scene), i32(scene.edges, 2), np.ascontiguousarray(scene.edge_face_start, dtype=np.int64),
-        i32(scene.edge_faces), modes, frame, dist, int(check_every), _tol(depth_tolerance))
+        i32(scene.edge_faces), modes, frame, dist, int(check_every),
+        _tol(default_depth_tolerance(scene, depth_tolerance)))
     raise_for_status(status)
     return {"edge": edge, "t": t, "qi": qi, "xy": xy, "edge_is_contour": contour.astype(bool), "stats": stats}
+
+
+def default_depth_tolerance(scene: Scene, depth_tolerance=None):
+    """The depth tolerance to use: the one given, else the tessellation's deflection when the scene
+    was meshed from CAD (parts touching on curved faces then never hide each other's lines), else
+    None (the core's 1e-7 of the scene diagonal)."""
+    if depth_tolerance is not None:
+        return float(depth_tolerance)
+    d = getattr(scene, "tessellation_deflection", None)
+    return None if d is None else float(d)
 
 
 def _tol(depth_tolerance):
@@ -102,7 +113,8 @@ def direct_qi(scene: Scene, camera: Camera, points, exclude=None, depth_toleranc
     pts = f64(points, 3)
     ex = np.full((len(pts), 1), -1, np.int32) if exclude is None else i32(exclude, np.asarray(exclude).shape[1])
     frame, dist = frame_arrays(camera)
-    counts, status = core("qi_count").qi_count(*mesh_arrays(scene), frame, dist, pts, ex, _tol(depth_tolerance))
+    counts, status = core("qi_count").qi_count(*mesh_arrays(scene), frame, dist, pts, ex,
+                                               _tol(default_depth_tolerance(scene, depth_tolerance)))
     raise_for_status(status)
     return counts
 
