@@ -17,7 +17,7 @@ for t in "${targets[@]}"; do
   mkdir -p "$seeds" "$work"
   log="$build/$t.log"
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
-    "$build/$t" -max_total_time="$per" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 \
+    "$build/$t" -seed=1968 -max_total_time="$per" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 \
     -artifact_prefix="$build/artifacts/$t-" "$work" "$seeds" >"$log" 2>&1
   rc=$?
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)

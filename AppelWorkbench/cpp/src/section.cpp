@@ -77,8 +77,11 @@ struct LightGrid {
     *y = Dot(d, e2) / h;
     return true;
   }
-  int CellX(double x) const { return std::clamp(static_cast<int>(std::floor((x - x0) / cell)), 0, nx - 1); }
-  int CellY(double y) const { return std::clamp(static_cast<int>(std::floor((y - y0) / cell)), 0, ny - 1); }
+  int CellX(double x) const { return Clamp(std::floor((x - x0) / cell), nx); }
+  int CellY(double y) const { return Clamp(std::floor((y - y0) / cell), ny); }
+  // Clamp in double before converting: a NaN or huge cell coordinate (extreme light positions) made
+  // the int conversion undefined (found by fuzz_sections); NaN goes to cell 0.
+  static int Clamp(double f, int n) { return f >= 0 ? (f < n - 1 ? static_cast<int>(f) : n - 1) : 0; }
 };
 
 struct Context {
