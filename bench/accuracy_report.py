@@ -15,7 +15,7 @@ PRESETS = os.path.join(ROOT, "resources", "presets.json")
 
 # Stated error bounds for the presets: relative error of the visible shadow area on the study's
 # box-on-plate sheet (a shadow about 24 mm across on paper).
-PRESET_BOUNDS = {"draft": 0.10, "normal": 0.03, "fine": 0.01}
+PRESET_BOUNDS = {"draft": 0.02, "normal": 0.005, "fine": 0.001}
 PRINT_SPACING_MM = 25.4 / 70.0     # Appel: at least seventy dots to the inch for tonal fusion
 PLOTTER_PEN_MM = 0.3               # a typical fibre-tip plotter pen
 
@@ -25,7 +25,9 @@ def _plot(rows, study, path, title):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from bench.accuracy import pareto
-    sel = [r for r in rows if r["study"] == study and np.isfinite(float(r["error"])) and float(r["error"]) > 0]
+    # Errors at rounding level (a spot lattice that happens to count an axis-aligned polygon exactly)
+    # are left off the log plot; the table keeps them.
+    sel = [r for r in rows if r["study"] == study and np.isfinite(float(r["error"])) and float(r["error"]) > 1e-12]
     if not sel:
         return False
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=110)
@@ -62,23 +64,29 @@ def _slope(x, y):
 
 
 def presets(rows):
-    """Cheapest point (by time) on the shadow-area study meeting each stated bound, per method."""
+    """Per stated bound: the coarsest spacing at which EVERY shading method meets it on the box-on-plate
+    sheet (so the preset is safe whichever method runs), and the fastest method there."""
     sel = [r for r in rows if r["study"] == "shadow_area" and r["scene"] == "box_on_plate"]
+    by_spacing = defaultdict(list)
+    for r in sel:
+        by_spacing[float(r["value"])].append(r)
     out = {}
     for name, bound in PRESET_BOUNDS.items():
-        ok = [r for r in sel if float(r["error"]) <= bound]
-        if not ok:
-            ok = sorted(sel, key=lambda r: float(r["error"]))[:1]
+        ok = [sp for sp, rs in by_spacing.items() if all(float(r["error"]) <= bound for r in rs)]
         if not ok:
             continue
-        best = min(ok, key=lambda r: float(r["time_s"]))
-        out[name] = {"method": best["method"], "spacing_mm": float(best["value"]), "stated_error": bound,
-                     "measured_error": float(best["error"]), "time_s": float(best["time_s"])}
+        sp = max(ok)
+        best = min(by_spacing[sp], key=lambda r: float(r["time_s"]))
+        worst = max(float(r["error"]) for r in by_spacing[sp])
+        out[name] = {"method": best["method"], "spacing_mm": sp, "stated_error": bound,
+                     "measured_error": worst, "time_s": float(best["time_s"])}
     if "normal" in out:
-        out["plotter"] = dict(out["normal"], spacing_mm=max(out["normal"]["spacing_mm"], 6 * PLOTTER_PEN_MM),
+        out["plotter"] = dict(out["normal"], spacing_mm=round(max(out["normal"]["spacing_mm"], 6 * PLOTTER_PEN_MM), 4),
                               note=f"spacing at least 6 pen widths ({PLOTTER_PEN_MM} mm pen) so tone levels stay apart")
-        out["print"] = dict(out["normal"], spacing_mm=round(PRINT_SPACING_MM, 4),
-                            note="70 symbols per inch, Appel's figure for tonal fusion")
+    if "fine" in out and out["fine"]["spacing_mm"] >= PRINT_SPACING_MM:
+        # Finer than "fine": its bound holds a fortiori (errors measured at the fine spacing).
+        out["print"] = dict(out["fine"], spacing_mm=round(PRINT_SPACING_MM, 4),
+                            note="70 symbols per inch, Appel's figure for tonal fusion; finer than fine")
     return out
 
 
@@ -135,8 +143,10 @@ def write_report(rows, quick=False):
                      f"{float(r['error']):.3g} | {r['error_unit']} | {float(r['time_s']):.3g} | "
                      f"{float(r['memory_mb']):.1f} |")
     lines += ["", "## Presets", "",
-              "Each preset is the cheapest measured point meeting its stated error on the box-on-plate sheet",
-              "(`resources/presets.json`, read by `--preset`).", "",
+              "Each preset is the coarsest spacing at which every shading method meets the stated error of the",
+              "visible shadow area on the box-on-plate sheet (a shadow about 24 mm across on paper), with the",
+              "fastest method there (`resources/presets.json`, read by `--preset`). Measured error: the worst",
+              "method's at that spacing.", "",
               "| preset | method | spacing (mm) | stated error | measured error | time (s) | note |", "|---|---|---|---|---|---|---|"]
     for name, p in pre.items():
         lines.append(f"| {name} | {p['method']} | {p['spacing_mm']} | {p['stated_error']} | "
