@@ -168,7 +168,8 @@ class ShadedView:
         obj.PictureOffset = FreeCAD.Vector(float(tr.offset[0]), float(tr.offset[1]), 0)
         obj.DrawingSize = FreeCAD.Vector(result.drawing.width_mm, result.drawing.height_mm, 0)
         obj.SymbolCount = 0 if result.sites is None else int((result.sites["h"] > 0).sum())
-        obj.Notes = [str(n) for n in result.notes] + [str(w) for w in result.scene.warnings[:20]]
+        plan = result.plan.summary_lines() if result.plan is not None else []
+        obj.Notes = [str(n) for n in result.notes] + [str(w) for w in result.scene.warnings[:20]] + plan
         obj.Timings = ", ".join(f"{k} {v:.3f}" for k, v in sorted(result.timings.items()))
         obj.Status = "ok"
         update_owned_views(obj, result)

@@ -170,7 +170,12 @@ class ShadedViewPanel:
         except AppelError as e:
             return self.status(str(e))
         self.show_drawing(result.drawing)
-        self.status(f"{result.timings.get('total', 0):.2f} s, scale {result.transform.scale:g}")
+        skipped = [d for d in result.plan.decisions if not d.enabled] if result.plan is not None else []
+        self.status(f"{result.timings.get('total', 0):.2f} s, scale {result.transform.scale:g}; "
+                    f"plan: {result.plan.method if result.plan is not None else '-'}, {len(skipped)} effects skipped "
+                    f"(hover for why)")
+        # The planner's summary (engine/plan.py): every effect on/off with its reason, as `bin/appel plan` prints.
+        self.form.statusLabel.setToolTip("\n".join(result.plan.summary_lines()) if result.plan is not None else "")
 
     def show_drawing(self, drawing):
         from PySide import QtSvg

@@ -42,6 +42,9 @@ def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artif
     # Set light from view (front view: toward the eye is -y), then the task panel's preview and OK.
     assert np.allclose(res["light_from_front"], [0, -1, 0], atol=1e-6) and res["light_svg_changed"]
     assert res["panel_open"] and res["preview"] and res["preview"][0] >= 200
+    # The panel shows the effect plan: a count in the status line, every effect with its reason on hover.
+    assert "effects skipped" in res["preview_status"], res["preview_status"]
+    assert res["preview_plan_tip"].startswith("method:") and "cast_shadows" in res["preview_plan_tip"]
     assert res["spacing_before_ok"] == 2.0 and res["spacing_after_ok"] == 3.0 and res["panel_closed"]
     assert res["panel_bad_entry"][0] is None and "must be numbers" in res["panel_bad_entry"][1]
     assert res["undo_names"][:3] == ["Edit shaded view", "Set light from view", "Shade selection"]

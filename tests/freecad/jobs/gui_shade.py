@@ -133,6 +133,8 @@ try:
     panel.update_preview()
     pm = panel.form.preview.pixmap()
     out["preview"] = [pm.width(), pm.height()] if pm is not None and not pm.isNull() else None
+    out["preview_status"] = panel.form.statusLabel.text()
+    out["preview_plan_tip"] = panel.form.statusLabel.toolTip()
     out["spacing_before_ok"] = sv.Spacing.Value          # the preview does not change the view
     panel.form.lightsTable.item(0, 1).setText("not a number")
     out["panel_bad_entry"] = (panel.accept(), panel.form.statusLabel.text())
