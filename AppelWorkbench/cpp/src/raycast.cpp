@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "appel/predicates.h"
@@ -63,6 +64,9 @@ ShearedRay::ShearedRay(const Point3& origin, const Vector3& dir) : o(origin), d(
   sx = d[kx] / d[kz];
   sy = d[ky] / d[kz];
   sz = 1.0 / d[kz];
+  okx = o[kx];
+  oky = o[ky];
+  okz = o[kz];
 }
 
 namespace {
@@ -75,18 +79,23 @@ inline double Max3(double a, double b, double c) {
 __attribute__((always_inline)) inline bool HitTriangle(const ShearedRay& r, const Point3& p0, const Point3& p1,
                                                        const Point3& p2, double tMax, RayHit* hit) {
   // Translate to the ray origin, permute and shear so the ray runs along +z from (0,0,0) (WBW 2013).
-  const double B[3] = {p1.x - r.o.x, p1.y - r.o.y, p1.z - r.o.z};
-  const double C[3] = {p2.x - r.o.x, p2.y - r.o.y, p2.z - r.o.z};
-  const double bx = B[r.kx] - r.sx * B[r.kz], by = B[r.ky] - r.sy * B[r.kz];
-  const double cx = C[r.kx] - r.sx * C[r.kz], cy = C[r.ky] - r.sy * C[r.kz];
+  // Only the permuted components are formed (the same subtractions, no per-triangle arrays).
+  static_assert(sizeof(Point3) == 3 * sizeof(double), "Point3 is three packed doubles");
+  const double* P0 = reinterpret_cast<const double*>(&p0);
+  const double* P1 = reinterpret_cast<const double*>(&p1);
+  const double* P2 = reinterpret_cast<const double*>(&p2);
+  const double Bx = P1[r.kx] - r.okx, By = P1[r.ky] - r.oky, Bz = P1[r.kz] - r.okz;
+  const double Cx = P2[r.kx] - r.okx, Cy = P2[r.ky] - r.oky, Cz = P2[r.kz] - r.okz;
+  const double bx = Bx - r.sx * Bz, by = By - r.sy * Bz;
+  const double cx = Cx - r.sx * Cz, cy = Cy - r.sy * Cz;
   // 2D edge functions; their signs decide, exactly: a sign is certain when the value exceeds its
   // rounding-error bound, otherwise exact arithmetic decides. Reject as soon as two certain signs differ.
   const double u1 = cx * by, u2 = cy * bx;
   double U = u1 - u2;
   const double gu = Gamma(3) * (std::fabs(u1) + std::fabs(u2));
   const int cu = U > gu ? 1 : (U < -gu ? -1 : 0);
-  const double A[3] = {p0.x - r.o.x, p0.y - r.o.y, p0.z - r.o.z};
-  const double ax = A[r.kx] - r.sx * A[r.kz], ay = A[r.ky] - r.sy * A[r.kz];
+  const double Ax = P0[r.kx] - r.okx, Ay = P0[r.ky] - r.oky, Az = P0[r.kz] - r.okz;
+  const double ax = Ax - r.sx * Az, ay = Ay - r.sy * Az;
   const double v1 = ax * cy, v2 = ay * cx;
   double V = v1 - v2;
   const double gv = Gamma(3) * (std::fabs(v1) + std::fabs(v2));
@@ -113,7 +122,7 @@ __attribute__((always_inline)) inline bool HitTriangle(const ShearedRay& r, cons
   const double det = U + V + W;
   if (det == 0) return false;
   // Scaled hit distance, compared without dividing; then the rounding-error bound of t (pbrt-v4).
-  const double az = r.sz * A[r.kz], bz = r.sz * B[r.kz], cz = r.sz * C[r.kz];
+  const double az = r.sz * Az, bz = r.sz * Bz, cz = r.sz * Cz;
   const double T = U * az + V * bz + W * cz;
   if (det < 0 && (T >= 0 || T < tMax * det)) return false;
   if (det > 0 && (T <= 0 || T > tMax * det)) return false;
@@ -149,14 +158,31 @@ Vector3 HitPointError(const TriangleRecord& tri, double b0, double b1, double b2
   return s * Gamma(7);
 }
 
+namespace {
+
+// std::nextafter(v, +-inf) without the libm call (bit for bit the same, NaN and infinities included).
+inline double NextUp(double v) {
+  if (std::isinf(v) && v > 0) return v;
+  if (v != v) return v;
+  if (v == 0) return std::numeric_limits<double>::denorm_min();
+  uint64_t b;
+  std::memcpy(&b, &v, sizeof b);
+  b = v > 0 ? b + 1 : b - 1;
+  std::memcpy(&v, &b, sizeof b);
+  return v;
+}
+inline double NextDown(double v) { return -NextUp(-v); }
+
+}  // namespace
+
 Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n, const Vector3& w) {
   const double dist = Dot(Abs(n), pError);
   Vector3 offset = n * dist;
   if (Dot(w, n) < 0) offset = -offset;
   Point3 po = p + offset;
   for (int i = 0; i < 3; ++i) {
-    if (offset[i] > 0) po[i] = std::nextafter(po[i], kInf);
-    else if (offset[i] < 0) po[i] = std::nextafter(po[i], -kInf);
+    if (offset[i] > 0) po[i] = NextUp(po[i]);
+    else if (offset[i] < 0) po[i] = NextDown(po[i]);
   }
   return po;
 }

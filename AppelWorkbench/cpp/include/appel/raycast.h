@@ -42,6 +42,7 @@ struct ShearedRay {
   Vector3 d, invD;
   int kx, ky, kz;
   double sx, sy, sz;
+  double okx, oky, okz;  // the origin's components in the permuted order
   int negX, negY, negZ;
   explicit ShearedRay(const Point3& origin, const Vector3& dir);
 };
