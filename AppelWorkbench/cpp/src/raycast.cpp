@@ -1,6 +1,7 @@
 // Watertight ray casting in double precision: first-hit, any-hit (shadow) and hit-count queries over the BVH.
 #include "appel/raycast.h"
 
+#include <emmintrin.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -58,15 +59,18 @@ ShearedRay::ShearedRay(const Point3& origin, const Vector3& dir) : o(origin), d(
   negY = std::signbit(invD.y);
   negZ = std::signbit(invD.z);
   kz = MaxDimension(Abs(d));
-  kx = (kz + 1) % 3;
-  ky = (kx + 1) % 3;
-  if (d[kz] < 0) std::swap(kx, ky);  // keep the winding
-  sx = d[kx] / d[kz];
-  sy = d[ky] / d[kz];
-  sz = 1.0 / d[kz];
-  okx = o[kx];
-  oky = o[ky];
-  okz = o[kz];
+  kx = kz == 2 ? 0 : kz + 1;
+  ky = kx == 2 ? 0 : kx + 1;
+  // Indexed loads instead of Vector3::operator[] (a chain of selects); the same values.
+  const double* D = reinterpret_cast<const double*>(&d);
+  const double* O = reinterpret_cast<const double*>(&o);
+  if (D[kz] < 0) std::swap(kx, ky);  // keep the winding
+  sx = D[kx] / D[kz];
+  sy = D[ky] / D[kz];
+  sz = 1.0 / D[kz];
+  okx = O[kx];
+  oky = O[ky];
+  okz = O[kz];
 }
 
 namespace {
@@ -243,13 +247,12 @@ void RayScene::BuildPairNodes() {
       p.lo[a][k] = bin[b].bounds[a];
       p.hi[a][k] = bin[b].bounds[3 + a];
     }
-    p.count[k] = bin[b].count;
-    p.child[k] = bin[b].count > 0 ? bin[b].first : pairIndex;
+    p.ref[k].count = bin[b].count;
+    p.ref[k].child = bin[b].count > 0 ? bin[b].first : pairIndex;
   };
   auto emptyChild = [](PairNode& p, int k) {
     for (int a = 0; a < 3; ++a) { p.lo[a][k] = kInf; p.hi[a][k] = -kInf; }
-    p.child[k] = -1;
-    p.count[k] = -1;
+    p.ref[k] = {-1, -1};
   };
   pairs_.reserve(bin.size() / 2 + 2);
   pairs_.push_back(PairNode{});
@@ -293,10 +296,10 @@ void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) co
   const size_t nx = (ray.negX ? hiOff : loOff), fx = (ray.negX ? loOff : hiOff);
   const size_t ny = (ray.negY ? hiOff : loOff) + axisBytes, fy = (ray.negY ? loOff : hiOff) + axisBytes;
   const size_t nz = (ray.negZ ? hiOff : loOff) + 2 * axisBytes, fz = (ray.negZ ? loOff : hiOff) + 2 * axisBytes;
-  struct Entry { int32_t child, count; double tNear; };
+  struct Entry { ChildRef ref; double tNear; };
   Entry stack[kMaxStack];
   int sp = 0;
-  int32_t idx = 0;
+  int32_t idx = 0, child, count;
   const PairNode* nodes = pairs_.data();
   for (;;) {
     const PairNode& n = nodes[idx];
@@ -314,21 +317,22 @@ void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) co
     v2d tf = txf < tm ? txf : tm;
     tf = tyf < tf ? tyf : tf;
     tf = tzf < tf ? tzf : tf;
-    // An absent child has an inverted box (lo = +inf, hi = -inf): it is never hit.
-    const bool h0 = tn[0] <= tf[0], h1 = tn[1] <= tf[1];
-    int32_t child, count;
-    if (h0 && h1) {
+    // An absent child has an inverted box (lo = +inf, hi = -inf): it is never hit. Bit k of the
+    // mask: child k is hit (the same ordered compare as tn[k] <= tf[k]).
+    const int mask = _mm_movemask_pd(_mm_cmple_pd(tn, tf));
+    ChildRef next;
+    if (mask == 3) {
       // Nearer child next, the farther one waits on the stack.
       const int nearK = tn[1] < tn[0];
-      stack[sp++] = {n.child[1 - nearK], n.count[1 - nearK], tn[1 - nearK]};
-      child = n.child[nearK];
-      count = n.count[nearK];
-    } else if (h0 || h1) {
-      child = n.child[h1];
-      count = n.count[h1];
+      stack[sp++] = {n.ref[1 - nearK], tn[1 - nearK]};
+      next = n.ref[nearK];
+    } else if (mask) {
+      next = n.ref[mask >> 1];
     } else {
       goto pop;
     }
+    child = next.child;
+    count = next.count;
     for (;;) {
       if (count == 0) { idx = child; break; }
       // A leaf: test its triangles, then take the next waiting child.
@@ -338,7 +342,7 @@ void RayScene::Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) co
       for (;;) {
         if (sp == 0) return;
         const Entry e = stack[--sp];
-        if (e.tNear <= tMax) { child = e.child; count = e.count; break; }
+        if (e.tNear <= tMax) { child = e.ref.child; count = e.ref.count; break; }
       }
     }
   }

@@ -17,13 +17,15 @@ struct TriangleRecord {
 };
 
 /// Traversal node: the boxes of both children side by side (structure of arrays), so one pass of
-/// 2-wide double arithmetic (SSE2, baseline x86-64) tests both. count[k] > 0: child k is a leaf of
-/// count[k] triangles from slot child[k]; count[k] == 0: child k is node child[k]; -1: no child.
+/// 2-wide double arithmetic (SSE2, baseline x86-64) tests both. ref[k].count > 0: child k is a leaf
+/// of count triangles from slot ref[k].child; count == 0: child k is node ref[k].child; -1: no child.
+struct ChildRef {
+  int32_t child, count;  // side by side: one 8-byte move takes both
+};
 struct alignas(64) PairNode {
   double lo[3][2];
   double hi[3][2];
-  int32_t child[2];
-  int32_t count[2];
+  ChildRef ref[2];
 };
 
 /// A first hit: triangle and face ids (-1 = miss), parameter t along the ray (d not normalised),
