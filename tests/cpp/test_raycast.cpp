@@ -208,6 +208,42 @@ TEST(RayCast, BatchedQueriesMatchSingleRaysWithTwoThreads) {
   EXPECT_GT(hits, 500);
 }
 
+TEST(RayCast, OffsetRayOriginRoundsAwayExactlyLikeNextafter) {
+  // The origin is rounded away with a bit step of its own; it must equal std::nextafter toward
+  // +-inf on every component sign, zeros, subnormals and the largest finite values.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double specials[] = {0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, -1.0, 1.0,
+                             1.7976931348623157e308, -1.7976931348623157e308, 3.0e-200, -7.5e150};
+  auto reference = [](const Point3& p, const Vector3& e, const Vector3& n, const Vector3& w) {
+    Vector3 off = n * Dot(Abs(n), e);
+    if (Dot(w, n) < 0) off = -off;
+    Point3 po = p + off;
+    for (int i = 0; i < 3; ++i) {
+      if (off[i] > 0) po[i] = std::nextafter(po[i], kInf);
+      else if (off[i] < 0) po[i] = std::nextafter(po[i], -kInf);
+    }
+    return po;
+  };
+  int checked = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double scale = std::ldexp(1.0, static_cast<int>(rng() % 200) - 100);
+    Point3 p(u(rng) * scale, u(rng) * scale, u(rng) * scale);
+    if (k % 4 == 0) p[static_cast<int>(rng() % 3)] = specials[rng() % (sizeof specials / sizeof specials[0])];
+    const Vector3 e = k % 3 == 0 ? Vector3(0, 0, 0) : Abs(p) * Gamma(7);
+    Vector3 n(u(rng), u(rng), u(rng));
+    if (k % 5 == 0) n[static_cast<int>(rng() % 3)] = 0;
+    const Vector3 w(u(rng), u(rng), u(rng));
+    const Point3 got = OffsetRayOrigin(p, e, n, w), want = reference(p, e, n, w);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_EQ(std::signbit(got[i]), std::signbit(want[i])) << k;
+      ASSERT_EQ(got[i], want[i]) << k;
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 20000);
+}
+
 TEST(RayCast, BuildRejectsBadInput) {
   const double v[] = {0, 0, 0, 1, 0, 0, std::nan(""), 1, 0};
   const int32_t t[] = {0, 1, 2}, f[] = {0};
