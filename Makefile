@@ -65,11 +65,12 @@ test-sanitize: venv
 
 # libFuzzer (clang): every tests/fuzz/fuzz_*.cpp for FUZZ_SECONDS in total from tests/fuzz/corpus.
 FUZZ_SECONDS ?= 120
+FUZZ_RUNS ?= 60000
 fuzz:
 	cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
 	      -DAPPEL_FUZZ=ON -DAPPEL_PYTHON=OFF >/dev/null
 	cmake --build build-fuzz -j $(JOBS) --target appel_fuzzers
-	bash tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS)
+	bash tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS) $(FUZZ_RUNS)
 
 gallery: build
 	$(PY) resources/examples/gallery.py

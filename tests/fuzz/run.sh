@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # Runs every libFuzzer target in build-fuzz for a bounded time, starting from its saved seed corpus
 # (tests/fuzz/corpus/<target>/), and prints the executions and crashes that docs/robustness.md quotes.
-# Usage: tests/fuzz/run.sh BUILD_DIR TOTAL_SECONDS
+# Usage: tests/fuzz/run.sh BUILD_DIR TOTAL_SECONDS [RUNS_PER_TARGET]
+# A fixed seed and a fixed number of runs make the inputs the same on every machine (a faster machine
+# does not reach further into the sequence than the one that passed); the time is only a cap.
 set -uo pipefail
 build=${1:-build-fuzz}
 total=${2:-120}
+runs=${3:-60000}
 cd "$(dirname "$0")/../.."
 mapfile -t targets < <(cd tests/fuzz && ls fuzz_*.cpp | sed 's/\.cpp$//')
 n=${#targets[@]}
@@ -17,7 +20,7 @@ for t in "${targets[@]}"; do
   mkdir -p "$seeds" "$work"
   log="$build/$t.log"
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
-    "$build/$t" -seed=1968 -max_total_time="$per" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 \
+    "$build/$t" -seed=1968 -runs="$runs" -max_total_time="$per" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 \
     -artifact_prefix="$build/artifacts/$t-" "$work" "$seeds" >"$log" 2>&1
   rc=$?
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
