@@ -189,13 +189,9 @@ def study_shadow_outlines(rows, quick):
 
 
 def _sample(seg, step):
+    """Points along segments every `step` (midpoints of equal pieces) and their end points."""
     seg = np.asarray(seg, float).reshape(-1, 4)
-    pts = []
-    for x1, y1, x2, y2 in seg:
-        n = max(1, int(np.ceil(np.hypot(x2 - x1, y2 - y1) / step)))
-        t = np.linspace(0, 1, n + 1)[:, None]
-        pts.append(np.array([x1, y1]) * (1 - t) + np.array([x2, y2]) * t)
-    return np.concatenate(pts) if pts else np.zeros((0, 2))
+    return np.concatenate([_sample_weighted(seg, step)[0], seg[:, :2], seg[:, 2:]])
 
 
 def _dist_to_segments(pts, seg):
