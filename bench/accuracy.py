@@ -329,7 +329,73 @@ def _sample_weighted(seg, step):
     return pts, (L / n)[idx]
 
 
-STUDIES = [study_shadow_area, study_visible_lines, study_threads, study_shadow_outlines, study_tone, study_tessellation]
+def _class_areas(result, n_lights):
+    """Picture area (model mm^2) per (face, lit-mask) class: exact intervals x row pitch for cutting
+    planes, spots x spacing^2 otherwise."""
+    out = {}
+    ivs = getattr(result, "intervals", None)
+    if ivs is not None and len(ivs.face):
+        lit = np.asarray(ivs.lit, bool).reshape(len(ivs.face), -1)
+        for f, m, L in zip(ivs.face, (lit * (1 << np.arange(lit.shape[1]))).sum(1), ivs.u[:, 1] - ivs.u[:, 0]):
+            if f >= 0:
+                out[(int(f), int(m))] = out.get((int(f), int(m)), 0.0) + float(L) * ivs.spacing
+        return out
+    s = result.sites
+    lit = np.asarray(s["lit"], bool).reshape(len(s["h"]), -1)
+    masks = (lit * (1 << np.arange(lit.shape[1]))).sum(1)
+    a = result.spacing_model ** 2
+    for f, m in zip(np.asarray(s["face"]), masks):
+        if f >= 0:
+            out[(int(f), int(m))] = out.get((int(f), int(m)), 0.0) + a
+    return out
+
+
+def study_real_models(rows, quick):
+    """Tone-area error on real models (the demo console, as1-oc-214): the picture area each face shows
+    lit or in shadow, against cutting planes' exact intervals at a very fine spacing."""
+    if "cutting-planes" not in METHODS:
+        return
+    try:
+        sys.path.append("/usr/lib/freecad-python3/lib")
+        import FreeCAD  # noqa: F401
+        from AppelWorkbench.app.inputs import load_input
+        from AppelWorkbench.app.extract import Tessellation, extract_objects
+        sys.path.insert(0, os.path.join(ROOT, "resources", "examples"))
+        import console
+    except Exception as e:
+        rows.append(dict(study="real_models", scene="-", method="-", parameter="-", value=0, error=float("nan"),
+                         error_unit="-", time_s=0, memory_mb=0, note=f"skipped: {e}"))
+        return
+    cases = []
+    doc = FreeCAD.newDocument("AccuracyConsole")
+    cases.append(("demo console", extract_objects(console.build(doc), Tessellation()), console.VIEWS["fig1"]["view_dir"],
+                  [Light(direction=tuple(L["direction"])) for L in console.LIGHTS]))
+    FreeCAD.closeDocument(doc.Name)
+    as1 = os.path.join(ROOT, "..", "shared", "models", "as1-oc-214.stp")
+    if os.path.exists(as1):
+        cases.append(("as1-oc-214", load_input(as1).scene, (1.0, 1.0, 1.0), [Light(direction=(1.0, -0.5, 1.2))]))
+    ref_spacing = 0.5 if quick else 0.2
+    spacings = [4.0, 2.0, 1.0] if quick else [4.0, 2.0, 1.0, 0.5]
+    for name, scene, view, lights in cases:
+        camera = Camera.orthographic(view, up=(0, 0, 1), target=tuple(scene.center()))
+        ref = render(scene, camera, lights, RenderSettings(method="cutting-planes", spacing_mm=ref_spacing,
+                                                           shadow_outlines=None))
+        ref_areas = _class_areas(ref, len(lights))
+        total = sum(ref_areas.values())
+        for method in SHADING:
+            for sp in spacings:
+                st = RenderSettings(method=method, spacing_mm=sp, shadow_outlines=None)
+                res, dt, mem = _measure(lambda: render(scene, camera, lights, st))
+                est = _class_areas(res, len(lights))
+                keys = set(ref_areas) | set(est)
+                err = 0.5 * sum(abs(est.get(k, 0.0) - ref_areas.get(k, 0.0)) for k in keys) / total
+                rows.append(dict(study="real_models", scene=name, method=method, parameter="spacing_mm", value=sp,
+                                 error=err, error_unit="misclassified area fraction",
+                                 time_s=res.timings.get("method_total", dt), memory_mb=mem,
+                                 note=f"reference: cutting planes at {ref_spacing} mm"))
+
+
+STUDIES = [study_shadow_area, study_real_models, study_visible_lines, study_threads, study_shadow_outlines, study_tone, study_tessellation]
 
 
 def pareto(points):

@@ -113,6 +113,7 @@ def write_report(rows, quick=False):
     from AppelWorkbench.output.atomic import atomic_write
     plots = []
     for study, title in (("shadow_area", "Shadow-area error against time (box on plate, Fig. 14 opening)"),
+                         ("real_models", "Lit/shadow area error on real models (reference: fine cutting planes)"),
                          ("visible_lines", "Visible-line error against OpenCASCADE as the tessellation refines"),
                          ("shadow_outline", "Shadow-outline Hausdorff error against time (segment length)"),
                          ("tone", "Tone reproduction error against time"),
