@@ -53,23 +53,17 @@ def synthetic(n_strokes, seed=1968):
 def rendered(kind):
     """Polylines of every layer of a shaded rendering (needs FreeCAD); None when it cannot be made here."""
     from AppelWorkbench.engine.render import METHODS, RenderSettings, render
-    from AppelWorkbench.engine.scene import Camera, Light
+    from AppelWorkbench.engine.scene import Camera
     method = next((m for m in ("points", "cutting-planes") if m in METHODS), None)
     if method is None:
         return None, "no shading method on main"
     from AppelWorkbench.app.freecad_env import load_freecad
     FreeCAD = load_freecad()
     if kind == "demo":
-        from AppelWorkbench.app.examples import load_example
-        from AppelWorkbench.app.extract import extract_objects
-        console = load_example("console")
+        from AppelWorkbench.app.examples import console_scene
         doc = FreeCAD.newDocument("BenchPlot")
         try:
-            objects = console.build(doc)
-            scene = extract_objects(objects)
-            view = console.VIEWS["fig1"]
-            camera = Camera.orthographic(view["view_dir"], view["up"])
-            lights = [Light(direction=L["direction"], intensity=L["intensity"]) for L in console.LIGHTS]
+            _, scene, camera, lights = console_scene(doc)
             d = render(scene, camera, lights, RenderSettings(method=method, spacing_mm=1.0)).drawing
         finally:
             FreeCAD.closeDocument(doc.Name)

@@ -22,3 +22,16 @@ def load_example(name):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def console_scene(doc):
+    """The demo's scene (Appel's Fig. 1 console built into doc): (objects, scene, camera, lights)."""
+    from ..engine.scene import Camera, Light
+    from .extract import extract_objects
+
+    console = load_example("console")
+    objects = console.build(doc)
+    view = console.VIEWS["fig1"]
+    camera = Camera.orthographic(view["view_dir"], view["up"])
+    lights = [Light(direction=L["direction"], intensity=L["intensity"]) for L in console.LIGHTS]
+    return objects, extract_objects(objects), camera, lights

@@ -101,25 +101,18 @@ OUTPUT_STEPS = [write_svg_png, write_hpgl, add_page, save_document, write_pdf]
 
 
 def main(args):
-    from ..app.examples import load_example
-    from ..app.extract import extract_objects
+    from ..app.examples import console_scene
     from ..app.freecad_env import load_freecad
     from ..engine.errors import InputError
     from ..engine.render import METHODS, RenderSettings, render
-    from ..engine.scene import Camera, Light
 
     FreeCAD = load_freecad()
     method = args.method or best_method(METHODS)
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; use one of: {', '.join(sorted(METHODS))}")
-    console = load_example("console")
     doc = FreeCAD.newDocument("Demo")
     try:
-        objects = console.build(doc)
-        scene = extract_objects(objects)
-        view = console.VIEWS["fig1"]
-        camera = Camera.orthographic(view["view_dir"], view["up"])
-        lights = [Light(direction=L["direction"], intensity=L["intensity"]) for L in console.LIGHTS]
+        objects, scene, camera, lights = console_scene(doc)
         result = render(scene, camera, lights, RenderSettings(method=method, spacing_mm=args.spacing))
         run = DemoRun(doc, objects, result, args.output)
         for step in OUTPUT_STEPS:
