@@ -146,7 +146,7 @@ def write_report(rows, quick=False):
     lines += ["", "## Presets", "",
               "Each preset is the coarsest spacing at which every shading method meets the stated error of the",
               "visible shadow area on the box-on-plate sheet (a shadow about 24 mm across on paper), with the",
-              "fastest method there (`resources/presets.json`, read by `--preset`). Measured error: the worst",
+              "fastest method there (`resources/presets.json`, read by `--preset` and by a ShadedView's Accuracy). Measured error: the worst",
               "method's at that spacing.", "",
               "| preset | method | spacing (mm) | stated error | measured error | time (s) | note |", "|---|---|---|---|---|---|---|"]
     for name, p in pre.items():

@@ -12,21 +12,19 @@ from __future__ import annotations
 import FreeCAD
 
 from ..engine.errors import AppelError, CoreMissingError, InputError
+from ..engine import presets
 from ..engine.halftone import SYMBOLS
 from ..engine.scene import Camera, Light
 from . import techdraw
 from .page_views import (add_part_view, own_view, owned_views, page_of, page_point, remove_shaded_view,  # noqa: F401
                          symbol_view, update_owned_views)
 
-SCHEMA = 1          # bump when properties change; setup() migrates older objects on restore
-ACCURACY = {        # preset -> (linear deflection as a fraction of the bounding diagonal, angular rad)
-    "draft": (3e-3, 0.5),
-    "normal": (1e-3, 0.3),
-    "fine": (2.5e-4, 0.15),
-}
+SCHEMA = 2          # bump when properties change; setup() migrates older objects on restore
+ACCURACY = list(presets.NAMES)   # the accuracy study's presets, the same as the CLI's --preset
 SHADOW_OUTLINES = ["exact", "segments", "none"]
 PART_VIEW = ["none", "under"]
 LIGHT_KINDS = ("distant", "point")
+ENUMS = {"Accuracy": ACCURACY}
 RESULT_PROPS = ("Status", "Notes", "RenderScale", "PictureOffset", "DrawingSize", "SymbolCount", "Timings")
 
 
@@ -47,7 +45,9 @@ PROPERTIES = [
     ("Sources", "App::PropertyLinkList", "Scene", "Solids and sheets to draw", None),
     ("Tones", "App::PropertyFloatList", "Scene", "Surface tone TONE_k per source, in source order (Appel eq. 6); "
                                                  "missing entries are 1.0", None),
-    ("Accuracy", "App::PropertyEnumeration", "Scene", "Tessellation preset for curved faces", list(ACCURACY)),
+    ("Accuracy", "App::PropertyEnumeration", "Scene",
+     "Accuracy preset (docs/accuracy.md): tessellation of curved faces; choosing one also sets Spacing and "
+     "Method to the study's cheapest settings for it", "draft"),
     ("ViewDirection", "App::PropertyVector", "Camera", "Direction from the target toward the eye", (1, -1, 1)),
     ("UpVector", "App::PropertyVector", "Camera", "Up direction of the picture", (0, 0, 1)),
     ("AutoTarget", "App::PropertyBool", "Camera", "Aim at the centre of the sources' bounding box", True),
@@ -94,6 +94,13 @@ class ShadedView:
 
     # ---- properties: idempotent setup, re-run on restore so old files migrate -----------------------
     def setup(self, obj):
+        self.quiet = True     # migrating or creating properties is not a user's choice of preset
+        try:
+            self._setup(obj)
+        finally:
+            self.quiet = False
+
+    def _setup(self, obj):
         methods = _methods()
         have = set(obj.PropertiesList)
         for name, typ, group, tip, default in PROPERTIES:
@@ -101,9 +108,11 @@ class ShadedView:
                 continue
             obj.addProperty(typ, name, group, tip)
             if typ == "App::PropertyEnumeration":
-                setattr(obj, name, methods if default == "methods" else default)
+                setattr(obj, name, methods if default == "methods" else ENUMS.get(name, default))
                 if default == "methods":
                     obj.Method = _default_method(methods)
+                elif isinstance(default, str):
+                    setattr(obj, name, default)
             elif default is not None:
                 setattr(obj, name, _fc(default))
         # The method list grows as methods land: keep the enumeration current, keep the choice.
@@ -111,6 +120,11 @@ class ShadedView:
         if list(obj.getEnumerationsOfProperty("Method")) != methods:
             obj.Method = methods
             obj.Method = current
+        # Schema 1 offered three tessellation presets; keep the choice, offer all the study's presets.
+        if list(obj.getEnumerationsOfProperty("Accuracy")) != ACCURACY:
+            chosen = obj.Accuracy if obj.Accuracy in ACCURACY else "normal"
+            obj.Accuracy = ACCURACY
+            obj.Accuracy = chosen
         for name in RESULT_PROPS:
             obj.setEditorMode(name, 1)
         obj.setEditorMode("SchemaVersion", 2)
@@ -129,12 +143,19 @@ class ShadedView:
 
     def __setstate__(self, state):
         self.result = self.pending = None
+        self.quiet = False
 
     dumps, loads = __getstate__, __setstate__
 
     def onChanged(self, obj, prop):
-        """PartView on/off adds or removes the owned part view (never while a file is being restored)."""
-        if prop != "PartView" or "Restoring" in obj.State or not hasattr(obj, "Sources"):
+        """PartView on/off adds or removes the owned part view; a new Accuracy preset sets Spacing and
+        Method as the CLI's --preset does (never while a file is being restored or set up)."""
+        if "Restoring" in obj.State or getattr(self, "quiet", False) or not hasattr(obj, "SchemaVersion"):
+            return
+        if prop == "Accuracy":
+            apply_preset(obj)
+            return
+        if prop != "PartView":
             return
         parts = [v for v in owned_views(obj) if v.isDerivedFrom("TechDraw::DrawViewPart")]
         page = page_of(obj)
@@ -173,6 +194,16 @@ class ShadedView:
         obj.Timings = ", ".join(f"{k} {v:.3f}" for k, v in sorted(result.timings.items()))
         obj.Status = "ok"
         update_owned_views(obj, result)
+
+
+def apply_preset(obj):
+    """The study's spacing and method for obj.Accuracy (docs/accuracy.md); the user may edit them after."""
+    p = presets.preset(obj.Accuracy)
+    if abs(float(obj.Spacing.Value) - p["spacing_mm"]) > 1e-9:
+        obj.Spacing = p["spacing_mm"]
+    method = p.get("method")
+    if method in obj.getEnumerationsOfProperty("Method") and obj.Method != method:
+        obj.Method = method
 
 
 def _fc(v):
@@ -230,7 +261,7 @@ def scene_of(obj):
         if shape is None or shape.isNull() or not shape.Faces:
             raise InputError(f"{o.Label} has no faces to shade; select solids, shells or faces")
         shapes.append(shape)
-    frac, angular = ACCURACY[obj.Accuracy]
+    frac, angular = presets.TESSELLATION[obj.Accuracy]
     diag = max(float(s.BoundBox.DiagonalLength) for s in shapes)
     linear = max(1e-4, frac * diag)
     tones = list(obj.Tones)
@@ -321,15 +352,23 @@ def make_shaded_view(sources, page=None, camera=None, lights=None, method=None, 
         obj.EyeDistance = camera.distance
     lights = list(lights) if lights else [Light(direction=light_from_camera(camera))]
     set_lights(obj, lights)
-    if method:
-        if method not in _methods():
-            raise InputError(f"unknown method {method!r}; use one of: {', '.join(_methods())}")
-        obj.Method = method
-    obj.Scale = float(scale)
-    for k, v in props.items():
-        if k not in obj.PropertiesList:
-            raise InputError(f"a ShadedView has no property {k!r}")
-        setattr(obj, k, v)
+    if method and method not in _methods():
+        raise InputError(f"unknown method {method!r}; use one of: {', '.join(_methods())}")
+    if "Accuracy" in props:
+        if props["Accuracy"] not in ACCURACY:
+            raise InputError(f"unknown accuracy preset {props['Accuracy']!r}; use one of: {', '.join(ACCURACY)}")
+        obj.Accuracy = props["Accuracy"]     # the preset's spacing and method; what the caller gives wins
+    obj.Proxy.quiet = True
+    try:
+        if method:
+            obj.Method = method
+        obj.Scale = float(scale)
+        for k, v in props.items():
+            if k not in obj.PropertiesList:
+                raise InputError(f"a ShadedView has no property {k!r}")
+            setattr(obj, k, v)
+    finally:
+        obj.Proxy.quiet = False
     if page is None:
         page = techdraw.make_page(doc, size, name=name + "Page")
         techdraw.fill_title_block(page, title or doc.Label or doc.Name, None)

@@ -29,6 +29,7 @@ def view_properties():
     """Property values for make_shaded_view(**props) from the defaults (only what the user set)."""
     d = defaults()
     props = {"Spacing": d["spacing"], "ContrastH": d["contrast_h"], "HiddenLines": d["hidden_lines"]}
-    if d["accuracy"] in ("draft", "normal", "fine"):
+    from ..engine.presets import NAMES
+    if d["accuracy"] in NAMES:
         props["Accuracy"] = d["accuracy"]
     return props

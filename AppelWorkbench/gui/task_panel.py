@@ -37,6 +37,7 @@ class ShadedViewPanel:
         for name, (prop, values) in COMBOS.items():
             getattr(f, name).addItems(values())
         self.load()
+        f.accuracy.currentIndexChanged.connect(self.preset_chosen)
         f.addLight.clicked.connect(self.add_light)
         f.removeLight.clicked.connect(self.remove_light)
         f.lightFromView.clicked.connect(self.light_from_view)
@@ -106,8 +107,14 @@ class ShadedViewPanel:
         return vals
 
     def apply(self, obj):
-        for k, v in self.values().items():
-            setattr(obj, k, v)
+        # The widgets already show the chosen preset's spacing and method (preset_chosen): they win.
+        vals = self.values()
+        obj.Proxy.quiet = True
+        try:
+            for k, v in vals.items():
+                setattr(obj, k, v)
+        finally:
+            obj.Proxy.quiet = False
         if self.camera is not None:
             cam = self.camera
             obj.ViewDirection, obj.UpVector = FreeCAD.Vector(*cam.view_dir), FreeCAD.Vector(*cam.up)
@@ -116,6 +123,18 @@ class ShadedViewPanel:
                 obj.AutoTarget, obj.Target, obj.EyeDistance = False, FreeCAD.Vector(*cam.target), cam.distance
 
     # ---- buttons --------------------------------------------------------------------------------------
+    def preset_chosen(self, _index=None):
+        """A new accuracy preset fills Spacing and Method with the study's values (docs/accuracy.md)."""
+        from ..engine.presets import preset
+        f = self.form
+        p = preset(f.accuracy.currentText())
+        f.spacing.setValue(float(p["spacing_mm"]))
+        i = f.method.findText(str(p.get("method", "")))
+        if i >= 0:
+            f.method.setCurrentIndex(i)
+        self.status(f"preset {f.accuracy.currentText()}: spacing {p['spacing_mm']:g} mm, "
+                    f"method {p.get('method', f.method.currentText())}; edit them if you like")
+
     def add_light(self):
         self._light_row("distant", FreeCAD.Vector(-1, -1, 1), 1.0)
 

@@ -4,7 +4,9 @@ import os
 import shutil
 
 import numpy as np
+import pytest
 
+from AppelWorkbench.engine.presets import preset
 from fc_run import run_job
 from pdf_raster import read_pgm
 
@@ -46,6 +48,9 @@ def test_shade_selection_in_the_real_gui_puts_the_view_on_a_page(tmp_path, artif
     assert "effects skipped" in res["preview_status"], res["preview_status"]
     assert res["preview_plan_tip"].startswith("method:") and "cast_shadows" in res["preview_plan_tip"]
     assert res["spacing_before_ok"] == 2.0 and res["spacing_after_ok"] == 3.0 and res["panel_closed"]
+    fine = preset("fine")
+    assert tuple(res["preset_widgets"]) == (pytest.approx(fine["spacing_mm"], abs=0.01), fine["method"])
+    assert tuple(res["accuracy_after_ok"]) == ("fine", fine["method"])
     assert res["panel_bad_entry"][0] is None and "must be numbers" in res["panel_bad_entry"][1]
     assert res["undo_names"][:3] == ["Edit shaded view", "Set light from view", "Shade selection"]
     assert res["pdf_size"] > 1000

@@ -287,3 +287,39 @@ def _console_side_sizes(sv):
     side = cand[np.argmax(sc.face_areas()[cand])]
     f = np.asarray(s["face"])
     return np.asarray(s["h"], float)[f == side]
+
+
+def test_accuracy_preset_sets_the_study_spacing_method_and_tessellation(doc):
+    from AppelWorkbench.engine.presets import NAMES, TESSELLATION, preset
+    cyl = doc.addObject("Part::Cylinder", "Cyl")
+    cyl.Radius, cyl.Height = 20, 30
+    doc.recompute()
+    sv = features.make_shaded_view([cyl], recompute=False)
+    assert list(sv.getEnumerationsOfProperty("Accuracy")) == list(NAMES)   # the CLI's --preset names
+    draft_tris = len(features.scene_of(sv).triangles)
+    sv.Accuracy = "fine"                                     # the user picks a preset ...
+    fine = preset("fine")
+    assert sv.Spacing.Value == pytest.approx(fine["spacing_mm"]) and sv.Method == fine["method"]
+    assert len(features.scene_of(sv).triangles) > 2 * draft_tris   # ... and curved faces get finer
+    assert TESSELLATION["fine"][0] < TESSELLATION["draft"][0]
+    sv.Spacing = 2.5                                         # an edit after the preset stays
+    assert sv.Spacing.Value == 2.5 and sv.Accuracy == "fine"
+    # Explicit settings beside a preset win over it.
+    other = features.make_shaded_view([cyl], method="points", Accuracy="print", Spacing=3.0, recompute=False)
+    assert other.Method == "points" and other.Spacing.Value == 3.0 and other.Accuracy == "print"
+    with pytest.raises(InputError, match="use one of: draft, normal"):
+        features.make_shaded_view([cyl], Accuracy="coarse", recompute=False)
+
+
+def test_schema_1_view_keeps_its_accuracy_and_spacing_when_the_presets_grow(doc):
+    box, plate = box_on_plate(doc)
+    sv = features.make_shaded_view([box, plate], recompute=False)
+    sv.Proxy.quiet = True                                    # build an old object as schema 1 saved it
+    sv.Accuracy = ["draft", "normal", "fine"]
+    sv.Accuracy = "fine"
+    sv.Spacing = 2.5
+    sv.SchemaVersion = 1
+    sv.Proxy.quiet = False
+    sv.Proxy.setup(sv)                                       # what onDocumentRestored runs
+    assert len(sv.getEnumerationsOfProperty("Accuracy")) == 5 and sv.Accuracy == "fine"
+    assert sv.Spacing.Value == 2.5 and sv.SchemaVersion == features.SCHEMA

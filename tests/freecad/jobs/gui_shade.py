@@ -129,6 +129,10 @@ try:
     from AppelWorkbench.gui import task_panel
     panel = task_panel.current
     out["panel_open"] = bool(FreeCADGui.Control.activeDialog()) and panel is not None
+    # Choosing an accuracy preset fills the study's spacing and method; the user's later edit wins.
+    fine = panel.form.accuracy.findText("fine")
+    panel.form.accuracy.setCurrentIndex(fine)
+    out["preset_widgets"] = (panel.form.spacing.value(), panel.form.method.currentText())
     panel.form.spacing.setValue(3.0)
     panel.update_preview()
     pm = panel.form.preview.pixmap()
@@ -141,6 +145,7 @@ try:
     panel.form.lightsTable.item(0, 1).setText("0.3")
     panel.accept()
     out["spacing_after_ok"] = sv.Spacing.Value
+    out["accuracy_after_ok"] = (sv.Accuracy, sv.Method)
     out["panel_closed"] = not FreeCADGui.Control.activeDialog()
     out["undo_names"] = list(doc.UndoNames)
     # Export page through the command's writer (the GUI route: TechDrawGui on the shown page).
