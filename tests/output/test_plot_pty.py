@@ -42,21 +42,30 @@ def test_round_trip_in_every_handshake_mode(mode, test_drawing, tmp_path):
 
 @pytest.mark.parametrize("mode,words", [("none", "OVERFLOW: byte"), ("xonxoff", "ignored XOFF")])
 def test_the_emulator_fails_loudly_when_a_sender_overflows_it(mode, words, test_drawing):
+    import time
+
+    import serial
     device = fast_device()
-    text = drawing_to_hpgl(test_drawing, device).text
+    data = drawing_to_hpgl(test_drawing, device).text.encode()
     emu = emulator(mode, device)
     try:
         port = emu.start()
-        import serial
-        with serial.Serial(port, BAUD) as ser:               # no flow control at all: cat file > port
-            try:
-                ser.write(text.encode())
-            except serial.SerialException:
-                pass
-        for _ in range(200):
+        with serial.Serial(port, BAUD, timeout=0) as ser:    # no flow control at all: cat file > port
+            sent, heard_xoff, deadline = 0, False, time.monotonic() + 20
+            # Write in small pieces; in xonxoff mode go on writing after the plotter's XOFF has arrived
+            # (the sender heard it and ignored it), however the machine's load interleaves the two sides.
+            while sent < len(data) and not emu.error and time.monotonic() < deadline:
+                try:
+                    sent += ser.write(data[sent:sent + 64])
+                    heard_xoff = heard_xoff or b"\x13" in ser.read(4096)
+                except serial.SerialException:              # the emulator dropped the line: it failed
+                    break
+                if mode == "xonxoff" and not heard_xoff:
+                    time.sleep(0.001)                      # let the emulator read: it is the one to say stop
+            assert mode != "xonxoff" or heard_xoff or emu.error
+        for _ in range(500):
             if emu.error:
                 break
-            import time
             time.sleep(0.01)
         assert emu.error and words in emu.error
     finally:
