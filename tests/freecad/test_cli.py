@@ -7,11 +7,10 @@ import subprocess
 
 import numpy as np
 import pytest
+from shared_models import MODELS, AS1
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 APPEL = os.path.join(ROOT, "bin", "appel")
-MODELS = "/work/shared/models"
-AS1 = os.path.join(MODELS, "as1-oc-214.stp")
 
 
 def appel(*args, cwd=None):

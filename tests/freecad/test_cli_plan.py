@@ -9,10 +9,10 @@ import pytest
 from AppelWorkbench.engine import primitives as P
 from AppelWorkbench.engine.effects import EFFECT_NAMES
 from AppelWorkbench.engine.scene import Camera, Light
+from shared_models import AS1
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 APPEL = os.path.join(ROOT, "bin", "appel")
-AS1 = "/work/shared/models/as1-oc-214.stp"
 
 
 def appel(*args):

@@ -7,10 +7,8 @@ import pytest
 
 from AppelWorkbench.app.extract import ShapeItem, Tessellation, extract_shapes
 from AppelWorkbench.engine.scene import EDGE_TANGENT, KIND_SOLID
+from shared_models import MODELS
 
-MODELS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "models")
-if not os.path.isdir(MODELS):
-    MODELS = "/work/shared/models"
 TESS = Tessellation(linear=0.01, angular=0.05)
 
 

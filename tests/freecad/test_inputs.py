@@ -9,8 +9,8 @@ import pytest
 from AppelWorkbench.app.inputs import load_input
 from AppelWorkbench.engine.errors import InputError
 from AppelWorkbench.engine.scene import KIND_SHEET, KIND_SOLID
+from shared_models import MODELS
 
-MODELS = "/work/shared/models"
 
 
 @pytest.fixture(scope="module")

@@ -17,10 +17,10 @@ from AppelWorkbench.engine.raycast import RayScene
 from AppelWorkbench.engine.render import RenderSettings, render
 from AppelWorkbench.engine.scene import Camera, Light
 from AppelWorkbench.engine.shading import spot_lighting
+from shared_models import AS1
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 APPEL = os.path.join(ROOT, "bin", "appel")
-AS1 = "/work/shared/models/as1-oc-214.stp"
 
 
 def classify(scene, camera, lights, xy):

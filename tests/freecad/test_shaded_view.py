@@ -15,9 +15,9 @@ from AppelWorkbench.engine.render import METHODS
 from AppelWorkbench.engine.scene import Camera, Light
 from fc_run import run_job
 from pdf_raster import ink_bbox, pdf_grey, region
+from shared_models import MODELS
 
 SHADING = [m for m in ("points", "cutting-planes") if m in METHODS]
-MODELS = "/work/shared/models"
 
 
 @pytest.fixture
