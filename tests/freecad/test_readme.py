@@ -5,6 +5,7 @@
 
 import os
 import re
+import shutil
 import subprocess
 
 import pytest
@@ -26,7 +27,8 @@ def test_readme_has_the_blocks_a_newcomer_needs():
 @pytest.mark.skipif(not os.path.isdir(os.path.join(ROOT, "..", "shared", "models")),
                     reason="the README's examples use ../shared/models")
 def test_every_sh_block_of_the_readme_runs(tmp_path):
-    os.makedirs(os.path.join(ROOT, "out", "readme"), exist_ok=True)
+    shutil.rmtree(os.path.join(ROOT, "out", "readme"), ignore_errors=True)   # count what this run writes
+    os.makedirs(os.path.join(ROOT, "out", "readme"))
     for i, (kind, body) in enumerate(BLOCKS):
         if kind != "sh":
             continue
