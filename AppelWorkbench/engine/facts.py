@@ -12,6 +12,7 @@ import numpy as np
 
 from .drawing import fit_transform
 from .scene import KIND_SHEET, Scene
+from .shading import distance_range, reference_distance
 from .unobstructed import (GRAZE_REL, GRAZE_ROUNDED, Viewpoint, closed_objects, grazed_faces, object_label,
                            reflex_objects, object_faces, overlapping_pairs,
                            self_hiding_free)
@@ -151,14 +152,9 @@ class SceneFacts:
         return s / s.sum() if s.sum() > 0 else s
 
     def falloff_range(self, i):
-        """(D_min, D_max, D_ref, max |(D_ref/D)^2 - 1|) over the scene's bounding box for point light i."""
-        L = np.asarray(self.lights[i].position, float)
-        lo, hi = self.scene.bounds()
-        d_min = float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - L, L - hi))))
-        corners = np.array([[hi[0] if k & 1 else lo[0], hi[1] if k & 2 else lo[1], hi[2] if k & 4 else lo[2]]
-                            for k in range(8)])
-        d_max = float(np.max(np.linalg.norm(corners - L, axis=1)))
-        d_ref = float(np.linalg.norm(L - self.scene.center()))
+        """(D_min, D_max, D_ref, max |(D_ref/D)^2 - 1|) over the scene's surface for point light i (exact)."""
+        d_min, d_max = distance_range(self.scene, self.lights[i].position)
+        d_ref = reference_distance(self.scene, self.lights[i])   # within [d_min, d_max]
         if d_min <= 0:
             return d_min, d_max, d_ref, np.inf
         dev = max((d_ref / d_min) ** 2 - 1.0, 1.0 - (d_ref / d_max) ** 2)

@@ -4,8 +4,8 @@ A spot on face f is lit by light i when the face is seen from its lit side for t
 surface blocks the segment to the light (Appel's step 4). For a solid face the lit side is the outer
 side: n.l > 0 and the eye sees the outer side. A sheet is two-sided: the side the eye sees decides,
 and the spot is on its lit side when the light is on that same side. cos theta_i = |n.l| on the seen
-side. Point lights: l and D per spot, falloff (D_ref/D)^2 with D_ref = distance from the light to the
-scene centre (engine/tone.py). H = light_term (eq. 1a/1b, 2-5), then surface_tone (eq. 6).
+side. Point lights: l and D per spot, falloff (D_ref/D)^2 with D_ref between the light's
+nearest and farthest surface point (reference_distance, engine/tone.py). H = light_term (eq. 1a/1b, 2-5), then surface_tone (eq. 6).
 
 Effects (ctx.effect_on, docs/effects.md) handled here:
 - falloff (per light): off -> factor 1 (the point light acts as a direction for its intensity);
@@ -64,9 +64,45 @@ def light_vectors(light, points):
     return v / np.where(d > 0, d, 1.0)[:, None], d
 
 
+def distance_range(scene, point):
+    """(nearest, farthest) distance from `point` to the scene's surface, both exact: the farthest point of
+    a polygon is a vertex; the nearest is on a triangle's interior, an edge or a vertex. A rigid motion of
+    scene and point changes neither."""
+    v, t = scene.vertices, scene.triangles
+    if len(t) == 0:
+        return 0.0, 0.0
+    p = np.asarray(point, float)
+    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    far = float(np.sqrt(max(((x - p) ** 2).sum(axis=1).max() for x in (a, b, c))))
+
+    def to_segment(u, w):
+        d = w - u
+        dd = (d * d).sum(axis=1)
+        s = np.clip(((p - u) * d).sum(axis=1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        return np.linalg.norm(u + s[:, None] * d - p, axis=1)
+
+    near = np.minimum(np.minimum(to_segment(a, b), to_segment(b, c)), to_segment(c, a))
+    n = np.cross(b - a, c - a)
+    nn = (n * n).sum(axis=1)
+    h = ((p - a) * n).sum(axis=1) / np.where(nn > 0, nn, 1.0)
+    q = p - h[:, None] * n                        # the point's foot on each triangle's plane
+    inside = nn > 0
+    for u, w in ((a, b), (b, c), (c, a)):
+        inside &= (np.cross(w - u, q - u) * n).sum(axis=1) >= 0
+    plane = np.abs(h) * np.sqrt(nn)
+    near = np.where(inside, np.minimum(near, plane), near)
+    return float(near.min()), far
+
+
 def reference_distance(scene, light):
-    """D_ref: the point light's distance to the scene centre (the falloff is 1 there)."""
-    return float(np.linalg.norm(np.asarray(light.position, float) - scene.center()))
+    """D_ref of a point light: where its falloff factor (D_ref/D)^2 is 1, chosen so that the factor at the
+    surface's nearest and farthest point averages 1: D_ref^2 = 2 / (1/Dn^2 + 1/Df^2) (the factor then
+    deviates from 1 by the same amount at both). Depends on distances only: rigid motions change nothing."""
+    near, far = distance_range(scene, light.position)
+    if not far > 0:
+        return 1.0
+    near = max(near, 1e-9 * far)   # a light on the surface: the factor stays finite away from it
+    return float(np.sqrt(2.0 / (1.0 / near ** 2 + 1.0 / far ** 2)))
 
 
 @dataclass

@@ -2,7 +2,8 @@
 
 Sizes are relative to the largest symbol Hs (1.0 = Hs). A point light uses the full law
 I = S cos L / D^2; its comparative illumination is normalised at the reference distance D_ref (the
-light's distance to the scene centre), so that a far point light reduces to the distant-light law.
+distance at which the factor at the surface's nearest and farthest point averages 1, engine/shading.py), so
+that a far point light reduces to the distant-light law.
 """
 
 from dataclasses import dataclass

@@ -40,8 +40,8 @@ def profile(n):
 # Known engine behaviour, reported to the owners (docs/robustness.md); strict, so a fix shows up.
 KNOWN = {
     ("rigid", "light-rays"): "random light rays are drawn in the world frame: a rotation changes the sample",
-    ("rigid", "cutting-planes"): "cutting planes: H under a point light moves by ~2e-7 under a rigid motion "
-                                 "(interval H not evaluated at the site); reported to the cutting-planes owner",
+    ("rigid", "cutting-planes"): "shadow outlines (engine/shadows.py) change length under a rigid motion "
+                                 "(16.83 vs 18.38); the symbols agree",
     ("rigid", "lines"): "shadow outlines (engine/shadows.py) change length under a rigid motion (1.37 vs 1.60)",
     ("rigid", "points"): "shadow outlines (engine/shadows.py) change length under a rigid motion (1.67 vs 3.03)",
     ("qi", "lines"): "a visible piece (QI 0) where the direct ray count at its midpoint is 1; reported to lines",
@@ -207,6 +207,17 @@ def test_rigid_motion_changes_nothing(method, case, R, T):
     rb = run(*transformed(scene, camera, lights, R, np.asarray(T)), method)
     assert_same_lines(ra, rb)
     assert_same_sites(ra, rb)
+
+
+@pytest.mark.parametrize("method", [m for m in ("points", "cutting-planes") if m in METHODS])
+@profile(6)
+@given(case=scenes(), R=rotations(), T=st.tuples(*(st.floats(-50, 50) for _ in range(3))))
+def test_rigid_motion_keeps_every_symbol(method, case, R, T):
+    """The symbols alone (the lines' rigid-motion check above is a known failure of the shadow outlines):
+    every site's face, lit state and H, point lights' falloff included."""
+    scene, camera, lights = case
+    assert_same_sites(run(scene, camera, lights, method), run(*transformed(scene, camera, lights, R, np.asarray(T)),
+                                                              method))
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -5,7 +5,7 @@ import pytest
 
 from AppelWorkbench.engine import primitives
 from AppelWorkbench.engine.scene import Camera, Light
-from AppelWorkbench.engine.shading import kept_lights, shade_spots, spot_lighting
+from AppelWorkbench.engine.shading import distance_range, kept_lights, shade_spots, spot_lighting
 from AppelWorkbench.engine.tone import ToneSettings
 
 
@@ -67,12 +67,23 @@ def test_point_light_falloff_is_dref_over_d_squared_and_skippable():
     top = _top_face(s)
     pts = np.array([[0.5, 0.5, 1.0]])
     lg = spot_lighting(s, cam, [light], [top], pts)
-    dref = np.linalg.norm(np.array([0.5, 0.5, 5.0]) - s.center())
-    assert lg.falloff[0, 0] == pytest.approx((dref / 4.0) ** 2)
+    # D_ref balances the nearest surface point (the top's centre, D = 4) and the farthest (a bottom
+    # corner, D^2 = 0.25 + 0.25 + 25): (D_ref/4)^2 - 1 = 1 - D_ref^2/25.5.
+    dref2 = 2.0 / (1 / 16.0 + 1 / 25.5)
+    assert lg.falloff[0, 0] == pytest.approx(dref2 / 16.0)
+    assert dref2 / 16.0 - 1 == pytest.approx(1 - dref2 / 25.5)
     h, lit, _ = shade_spots(s, cam, [light], [top], pts)
     assert h[0] == pytest.approx(0.8 * (1 - min(1.0, lg.falloff[0, 0])))
     lg_off = spot_lighting(s, cam, [light], [top], pts, ctx=_Ctx({("falloff", 0)}))
     assert lg_off.falloff[0, 0] == 1.0
+
+
+def test_distance_range_is_exact_on_faces_edges_and_vertices():
+    s = primitives.box()                                   # the unit cube
+    for p, near, far in [((0.5, 0.5, 5.0), 4.0, np.sqrt(25.5)),          # over a face: its interior
+                         ((2.0, 0.5, 3.0), np.sqrt(5.0), np.sqrt(4 + 0.25 + 9)),   # nearest on an edge
+                         ((-1.0, -1.0, -1.0), np.sqrt(3.0), np.sqrt(12.0))]:        # nearest at a vertex
+        assert distance_range(s, p) == pytest.approx((near, far), rel=1e-12)
 
 
 def test_two_lights_1_and_3_blocked_combinations_follow_eq2_to_5():
