@@ -62,61 +62,24 @@ class EndpointGrid {
   /// Nearest live endpoint to (x, y); -1 when none is left.
   int32_t Nearest(double x, double y) const {
     if (live_ == 0) return -1;
-    const int64_t cx = Clamp(static_cast<int64_t>(std::floor((x - x0_) / cell_)), nx_);
-    const int64_t cy = Clamp(static_cast<int64_t>(std::floor((y - y0_) / cell_)), ny_);
     double best = std::numeric_limits<double>::infinity();
     int32_t bestE = -1;
-    const int64_t maxR = std::max(nx_, ny_);
-    for (int64_t r = 0; r <= maxR; ++r) {
-      for (int64_t j = cy - r; j <= cy + r; ++j) {
-        if (j < 0 || j >= ny_) continue;
-        const bool edgeRow = (j == cy - r || j == cy + r);
-        const int64_t step = (edgeRow || r == 0) ? 1 : 2 * r;
-        for (int64_t i = cx - r; i <= cx + r; i += step) {
-          if (i < 0 || i >= nx_) continue;
-          const int64_t c = j * nx_ + i;
-          for (int64_t q = start_[c], qe = start_[c] + count_[c]; q < qe; ++q) {
-            const int32_t e = items_[q];
-            const double dx = ends_[2 * e] - x, dy = ends_[2 * e + 1] - y;
-            const double d = dx * dx + dy * dy;
-            if (d < best || (d == best && e < bestE)) { best = d; bestE = e; }
-          }
-        }
-      }
-      // Every endpoint outside ring r is at least r cells away (from the query's own cell's border).
-      if (bestE >= 0 && std::sqrt(best) <= r * cell_) break;
-    }
+    SearchRings(x, y, [&](int32_t e, double d) {
+      if (d < best || (d == best && e < bestE)) { best = d; bestE = e; }
+    }, [&](double reach) { return bestE >= 0 && std::sqrt(best) <= reach; });
     return bestE;
   }
-
 
   /// The k nearest endpoints to (x, y) not on stroke `skip`, nearest first, written to out (-1 padded).
   void KNearest(double x, double y, int k, int32_t skip, int32_t* out) {
     std::vector<std::pair<double, int32_t>>& best = scratch_;
     best.clear();
-    const int64_t cx = Clamp(static_cast<int64_t>(std::floor((x - x0_) / cell_)), nx_);
-    const int64_t cy = Clamp(static_cast<int64_t>(std::floor((y - y0_) / cell_)), ny_);
-    const int64_t maxR = std::max(nx_, ny_);
-    for (int64_t r = 0; r <= maxR; ++r) {
-      for (int64_t j = cy - r; j <= cy + r; ++j) {
-        if (j < 0 || j >= ny_) continue;
-        const bool edgeRow = (j == cy - r || j == cy + r);
-        const int64_t step = (edgeRow || r == 0) ? 1 : 2 * r;
-        for (int64_t i = cx - r; i <= cx + r; i += step) {
-          if (i < 0 || i >= nx_) continue;
-          const int64_t c = j * nx_ + i;
-          for (int64_t q = start_[c], qe = start_[c] + count_[c]; q < qe; ++q) {
-            const int32_t e = items_[q];
-            if (e / 2 == skip) continue;
-            const double dx = ends_[2 * e] - x, dy = ends_[2 * e + 1] - y;
-            best.emplace_back(dx * dx + dy * dy, e);
-            std::push_heap(best.begin(), best.end());
-            if (static_cast<int>(best.size()) > k) { std::pop_heap(best.begin(), best.end()); best.pop_back(); }
-          }
-        }
-      }
-      if (static_cast<int>(best.size()) == k && std::sqrt(best.front().first) <= r * cell_) break;
-    }
+    SearchRings(x, y, [&](int32_t e, double d) {
+      if (e / 2 == skip) return;
+      best.emplace_back(d, e);
+      std::push_heap(best.begin(), best.end());
+      if (static_cast<int>(best.size()) > k) { std::pop_heap(best.begin(), best.end()); best.pop_back(); }
+    }, [&](double reach) { return static_cast<int>(best.size()) == k && std::sqrt(best.front().first) <= reach; });
     std::sort_heap(best.begin(), best.end());
     for (int q = 0; q < k; ++q) out[q] = q < static_cast<int>(best.size()) ? best[q].second : -1;
   }
@@ -125,6 +88,33 @@ class EndpointGrid {
   int64_t built() const { return built_; }
 
  private:
+  /// Visits the live endpoints ring by ring of cells around (x, y): visit(endpoint, squared distance);
+  /// after each ring, done(reach) may stop the search, reach being the distance within which every
+  /// endpoint has been visited (those outside ring r are at least r cells from the query's cell border).
+  template <typename Visit, typename Done>
+  void SearchRings(double x, double y, Visit&& visit, Done&& done) const {
+    const int64_t cx = Clamp(static_cast<int64_t>(std::floor((x - x0_) / cell_)), nx_);
+    const int64_t cy = Clamp(static_cast<int64_t>(std::floor((y - y0_) / cell_)), ny_);
+    const int64_t maxR = std::max(nx_, ny_);
+    for (int64_t r = 0; r <= maxR; ++r) {
+      for (int64_t j = cy - r; j <= cy + r; ++j) {
+        if (j < 0 || j >= ny_) continue;
+        const bool edgeRow = (j == cy - r || j == cy + r);
+        const int64_t step = (edgeRow || r == 0) ? 1 : 2 * r;
+        for (int64_t i = cx - r; i <= cx + r; i += step) {
+          if (i < 0 || i >= nx_) continue;
+          const int64_t c = j * nx_ + i;
+          for (int64_t q = start_[c], qe = start_[c] + count_[c]; q < qe; ++q) {
+            const int32_t e = items_[q];
+            const double dx = ends_[2 * e] - x, dy = ends_[2 * e + 1] - y;
+            visit(e, dx * dx + dy * dy);
+          }
+        }
+      }
+      if (done(r * cell_)) break;
+    }
+  }
+
   static int32_t maxStroke(const std::vector<int32_t>& s) { return s.empty() ? 0 : *std::max_element(s.begin(), s.end()); }
   static int64_t Clamp(int64_t v, int64_t n) { return v < 0 ? 0 : (v >= n ? n - 1 : v); }
   int64_t CellOf(int32_t e) const {
