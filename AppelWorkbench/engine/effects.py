@@ -100,7 +100,8 @@ def need_tone(f: SceneFacts, _):
     return Verdict(True, "the visible faces are shaded by eq. 1 (symbol size from the light)")
 
 
-def need_cast_shadows(f: SceneFacts, i):
+def _shadow_verdict(f: SceneFacts, i):
+    """The reasons shared by both shadow effects to skip light i, or None when the scene decides."""
     if f.light_off(i):
         return _dropped(f, i)
     if not f.draws_tone:
@@ -109,6 +110,13 @@ def need_cast_shadows(f: SceneFacts, i):
         return _no_symbols(f)
     if f.light_at_eye(i):
         return Verdict(False, f"{_light(i)} is at the eye (Wylie et al.): every spot the eye sees sees the light")
+    return None
+
+
+def need_cast_shadows(f: SceneFacts, i):
+    early = _shadow_verdict(f, i)
+    if early is not None:
+        return early
     if len(f.scene.objects) < 2:
         return Verdict(False, "one object: there is no other object to cast a shadow on it")
     pairs = f.light_pairs(i)
@@ -123,14 +131,9 @@ def need_cast_shadows(f: SceneFacts, i):
 
 
 def need_self_shadow(f: SceneFacts, i):
-    if f.light_off(i):
-        return _dropped(f, i)
-    if not f.draws_tone:
-        return _na_no_tone(f)
-    if f.all_symbols_zero:
-        return _no_symbols(f)
-    if f.light_at_eye(i):
-        return Verdict(False, f"{_light(i)} is at the eye (Wylie et al.): every spot the eye sees sees the light")
+    early = _shadow_verdict(f, i)
+    if early is not None:
+        return early
     if f.self_hiders:
         return Verdict(True, f"{f.name(f.self_hiders[0])} is not convex, so it may shadow itself")
     g = f.light_grazed(i)
