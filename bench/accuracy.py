@@ -26,6 +26,7 @@ if ROOT not in sys.path:
 from AppelWorkbench.engine import primitives  # noqa: E402
 from AppelWorkbench.engine.render import METHODS, RenderSettings, render  # noqa: E402
 from AppelWorkbench.engine.scene import KIND_SHEET, Camera, Light, SceneObject  # noqa: E402
+from bench.models import AS1, MODELS  # noqa: E402
 
 RESULTS = os.path.join(ROOT, "bench", "results")
 CSV_PATH = os.path.join(RESULTS, "accuracy.csv")
@@ -286,7 +287,7 @@ def study_visible_lines(rows, quick):
         rows.append(dict(study="visible_lines", scene="-", method="lines", parameter="-", value=0, error=float("nan"),
                          error_unit="-", time_s=0, memory_mb=0, note=f"skipped: {e}"))
         return
-    path = os.path.join(ROOT, "..", "shared", "models", "face_recognition_sample_part.stp")
+    path = os.path.join(MODELS, "face_recognition_sample_part.stp")
     if not os.path.exists(path):
         return
     shape = Part.Shape()
@@ -371,7 +372,7 @@ def study_real_models(rows, quick):
     cases.append(("demo console", extract_objects(console.build(doc), Tessellation()), console.VIEWS["fig1"]["view_dir"],
                   [Light(direction=tuple(L["direction"])) for L in console.LIGHTS]))
     FreeCAD.closeDocument(doc.Name)
-    as1 = os.path.join(ROOT, "..", "shared", "models", "as1-oc-214.stp")
+    as1 = AS1
     if os.path.exists(as1):
         cases.append(("as1-oc-214", load_input(as1).scene, (1.0, 1.0, 1.0), [Light(direction=(1.0, -0.5, 1.2))]))
     ref_spacing = 0.5 if quick else 0.2

@@ -28,7 +28,7 @@ from AppelWorkbench.engine.render import METHODS, render  # noqa: E402
 from AppelWorkbench.engine.scene import Camera, Light  # noqa: E402
 
 RESULTS = os.path.join(ROOT, "bench", "results")
-AS1 = "/work/shared/models/as1-oc-214.stp"
+from bench.models import AS1  # noqa: E402
 ISSUE_SCENES = ["one_box", "one_sphere", "box_on_plate", "two_boxes_along", "light_at_eye", "near_point_light",
                 "far_point_light", "dominant_and_weak_light", "tones_all_ones", "l_prism"]
 

@@ -33,8 +33,7 @@ from AppelWorkbench.engine.optimize import OptimizeSettings, Strokes, optimize, 
 
 BENCH_PY = os.path.join(ROOT, ".venv-bench", "bin", "python")
 RESULTS = os.path.join(ROOT, "bench", "results", "plot.json")
-MODELS = "/work/shared/models" if os.path.isdir("/work/shared/models") else os.path.join(os.path.dirname(ROOT),
-                                                                                          "shared", "models")
+from bench.models import MODELS  # noqa: E402
 
 
 def synthetic(n_strokes, seed=1968):

@@ -38,9 +38,7 @@ from AppelWorkbench.output.atomic import atomic_write  # noqa: E402
 
 A3_FIT_MM = (410.0, 287.0)   # A3 landscape (420 x 297) less a 5 mm margin
 RESOLUTIONS_SPI = (25, 50, 100, 200, 300)
-MODELS = os.environ.get("APPEL_MODELS", os.path.join(os.path.dirname(ROOT), "shared", "models"))
-if not os.path.isdir(MODELS):
-    MODELS = "/work/shared/models"
+from bench.models import MODELS  # noqa: E402
 
 
 def as1_scene():

@@ -22,10 +22,8 @@ if ROOT not in sys.path:
 
 from AppelWorkbench.app.extract import ShapeItem, Tessellation, extract_shapes  # noqa: E402
 from AppelWorkbench.app.freecad_env import load_freecad  # noqa: E402
+from bench.models import MODELS  # noqa: E402
 
-MODELS = os.path.join(os.path.dirname(ROOT), "shared", "models")
-if not os.path.isdir(MODELS):
-    MODELS = "/work/shared/models"
 NAMES = ["face_recognition_sample_part.stp", "as1-oc-214.stp", "as1_pe_203.stp", "splinecage.stp"]
 RESULTS = os.path.join(ROOT, "bench", "results", "extract.json")
 

@@ -28,7 +28,7 @@ from AppelWorkbench.app import features, page_export, techdraw  # noqa: E402
 from AppelWorkbench.engine.render import METHODS  # noqa: E402
 from AppelWorkbench.engine.scene import Camera, Light  # noqa: E402
 
-MODEL = "/work/shared/models/as1-oc-214.stp"
+from bench.models import AS1 as MODEL  # noqa: E402
 OUT = os.path.join(ROOT, "bench", "results", "techdraw_page.json")
 
 

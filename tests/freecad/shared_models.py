@@ -1,9 +1,3 @@
-"""Where the shared real STEP models are: $APPEL_MODELS, else ../shared/models beside the clone."""
+"""Where the shared real STEP models are (one place for tests and benchmarks: bench/models.py)."""
 
-import os
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-MODELS = os.environ.get("APPEL_MODELS") or os.path.join(os.path.dirname(ROOT), "shared", "models")
-if not os.path.isdir(MODELS) and os.path.isdir("/work/shared/models"):
-    MODELS = "/work/shared/models"   # a clone made elsewhere on the workplace machines
-AS1 = os.path.join(MODELS, "as1-oc-214.stp")
+from bench.models import AS1, MODELS  # noqa: F401
