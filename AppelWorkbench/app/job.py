@@ -134,7 +134,8 @@ def job_from_settings(d) -> Job:
     lights += [parse_light(x, point=True) for x in _as_list(d.get("point_light"))]
     tone = ToneSettings(contrast_h=num("contrast", ToneSettings.contrast_h), flight=num("flight", ToneSettings.flight),
                         ftone=num("ftone", ToneSettings.ftone))
-    settings = RenderSettings(method=d.get("method") or RenderSettings.method,
+    # Not given: the planner picks the faster shading method for the scene (as the GUI's default view).
+    settings = RenderSettings(method=d.get("method") or "auto",
                               spacing_mm=num("spacing", RenderSettings.spacing_mm), scale=num("scale"),
                               symbol=d.get("symbol") or RenderSettings.symbol, tone=tone,
                               hidden_lines=bool(d.get("hidden", False)),

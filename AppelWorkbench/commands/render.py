@@ -31,7 +31,8 @@ def add_model_arguments(p):
     g.add_argument("--point-light", action="append", metavar="X,Y,Z[@I]", help="point light; repeatable")
     g = p.add_argument_group("picture")
     g.add_argument("--method", choices=sorted(METHODS) + ["auto"],
-                   help="drawing method (default wireframe; auto: the planner picks the faster shading method)")
+                   help="drawing method (default auto: the planner picks the faster shading method, points or "
+                        "cutting-planes, for this scene and spacing)")
     g.add_argument("--light-rays", type=int, metavar="N", help="rays of the random light-ray experiment "
                    "(--method light-rays, default 1000)")
     g.add_argument("--spacing", type=float, metavar="MM", help="symbol spacing on the page in mm (default 2)")

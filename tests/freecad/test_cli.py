@@ -20,7 +20,7 @@ def appel(*args, cwd=None):
 @pytest.fixture(scope="module")
 def as1_render(tmp_path_factory):
     out = tmp_path_factory.mktemp("as1")
-    r = appel("render", AS1, "--view-dir", "1,1,1", "--up", "0,0,1", "--ortho", "-o", out,
+    r = appel("render", AS1, "--view-dir", "1,1,1", "--up", "0,0,1", "--ortho", "--method", "wireframe", "-o", out,
               "--lines-json", out / "lines.json")
     assert r.returncode == 0, r.stderr
     return out, json.loads((out / "lines.json").read_text())
@@ -100,7 +100,7 @@ def test_wireframe_lines_are_opencascades_sharp_edges(as1_render):
 def test_same_job_through_freecadcmd_gives_the_same_lines(as1_render, tmp_path):
     _, data = as1_render
     job = tmp_path / "job.toml"
-    job.write_text(f'input = "{AS1}"\nview_dir = [1, 1, 1]\nup = "0,0,1"\northo = true\n'
+    job.write_text(f'input = "{AS1}"\nview_dir = [1, 1, 1]\nup = "0,0,1"\northo = true\nmethod = "wireframe"\n'
                    f'output = "out"\nlines_json = "out/lines.json"\n')
     env = dict(os.environ, APPEL_JOB=str(job))
     code = f"import sys; sys.path.insert(0,{ROOT!r}); from AppelWorkbench.app import fcjob; fcjob.main()"
@@ -194,7 +194,8 @@ def test_perspective_view_point_light_and_symbols_json(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = json.loads((tmp_path / "l.json").read_text())
     syms = json.loads((tmp_path / "s.json").read_text())
-    assert "spacing_model_mm" in syms and isinstance(syms["sites"], list)
+    assert "spacing_model_mm" in syms and len(syms["sites"]) > 50   # the default method shades
+    assert json.loads((tmp_path / "l.json").read_text())["hidden"] == []
     z = (eye - target) / np.linalg.norm(eye - target)
     x = np.cross([0, 0, 1], z)
     x /= np.linalg.norm(x)
@@ -204,6 +205,6 @@ def test_perspective_view_point_light_and_symbols_json(tmp_path):
     q = corners - target
     screen = np.stack([q @ x, q @ y], axis=1) * (f / (f - q @ z))[:, None]
     ends = np.asarray(lines["visible"], float).reshape(-1, 2)
-    assert len(lines["visible"]) == 12
+    assert len(lines["visible"]) == 9          # three faces seen: hidden lines removed (not drawn)
     for p in ends:
         assert np.min(np.linalg.norm(screen - p, axis=1)) < 1e-9
