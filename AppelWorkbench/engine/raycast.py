@@ -63,6 +63,25 @@ class RayScene:
     def bvh_depth(self):
         return self._core.bvh_depth
 
+    @property
+    def traversal(self):
+        """Query path: "wide" (4-wide BVH, the default) or "binary" (the reference); same answers."""
+        return self._core.traversal
+
+    @traversal.setter
+    def traversal(self, name):
+        self._core.traversal = name
+
+    @property
+    def isa(self):
+        """Kernel instruction set: "avx2" where the CPU has it (default) or "sse2" (the baseline; also
+        forced for new scenes by the environment variable APPEL_RAY_ISA=sse2); same answers."""
+        return self._core.isa
+
+    @isa.setter
+    def isa(self, name):
+        self._core.isa = name
+
     def _threads(self, threads):
         return self.threads if threads is None else max(1, int(threads))
 

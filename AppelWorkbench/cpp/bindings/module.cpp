@@ -126,6 +126,20 @@ nb::ndarray<nb::numpy, uint8_t> RayOccluded(const appel::RayScene& s, InArray<do
   return ToNumpy(std::move(out), {n});
 }
 
+std::string RayTraversalName(const appel::RayScene& s) {
+  return s.Traversal() == appel::RayTraversal::Wide ? "wide" : "binary";
+}
+void SetRayTraversal(appel::RayScene& s, const std::string& name) {
+  if (name != "wide" && name != "binary") throw nb::value_error("traversal: 'wide' or 'binary'");
+  s.SetTraversal(name == "wide" ? appel::RayTraversal::Wide : appel::RayTraversal::Binary);
+}
+std::string RayIsaName(const appel::RayScene& s) { return s.Isa() == appel::RayIsa::Avx2 ? "avx2" : "sse2"; }
+void SetRayIsa(appel::RayScene& s, const std::string& name) {
+  if (name != "avx2" && name != "sse2") throw nb::value_error("isa: 'avx2' or 'sse2'");
+  if (!s.SetIsa(name == "avx2" ? appel::RayIsa::Avx2 : appel::RayIsa::Sse2))
+    throw nb::value_error("isa: this CPU has no AVX2; use 'sse2'");
+}
+
 nb::ndarray<nb::numpy, int32_t> RayCountHits(const appel::RayScene& s, InArray<double> o, InArray<double> d,
                                              InArray<double> tMax, int threads) {
   RequireRays(o, d);
@@ -396,6 +410,10 @@ NB_MODULE(_appel, m) {
       .def_prop_ro("triangle_count", &appel::RayScene::TriangleCount)
       .def_prop_ro("bvh_depth", [](const appel::RayScene& s) { return s.bvh().depth; })
       .def_prop_ro("bvh_nodes", [](const appel::RayScene& s) { return s.bvh().nodes.size(); })
+      .def_prop_rw("traversal", &RayTraversalName, &SetRayTraversal,
+                   "Query path: 'wide' (4-wide BVH, default) or 'binary' (the reference); answers are identical.")
+      .def_prop_rw("isa", &RayIsaName, &SetRayIsa,
+                   "Kernel instruction set: 'avx2' (default where the CPU has it) or 'sse2' (baseline).")
       .def("intersect", &RayIntersect, "origins"_a, "directions"_a, "tmax"_a, "threads"_a = 1,
            "First hits: (face, tri, t, point (N,3), p_error (N,3)); face -1 = miss.")
       .def("occluded", &RayOccluded, "origins"_a, "directions"_a, "to_target"_a, "exclude"_a, "p_error"_a,

@@ -28,6 +28,31 @@ struct alignas(64) PairNode {
   ChildRef ref[2];
 };
 
+/// 4-wide traversal node, collapsed from the binary SAH tree: four children's boxes side by side so
+/// one 4-wide test (AVX2, or two SSE2 halves) takes them all. ref as in PairNode; absent children
+/// have inverted boxes (lo = +inf, hi = -inf).
+struct alignas(32) WideNode {
+  double lo[3][4];
+  double hi[3][4];
+  ChildRef ref[4];
+};
+
+/// The arrays one query reads (a view of a RayScene): wide != null selects the 4-wide tree, else the
+/// binary one.
+struct RayTrees {
+  const PairNode* pairs = nullptr;
+  const WideNode* wide = nullptr;
+  const TriangleRecord* tris = nullptr;
+  const Vector3* faceNormal = nullptr;
+  int32_t faceCount = 0;
+};
+
+/// Which tree a RayScene traverses: the 4-wide one (default) or the binary one (the reference path).
+enum class RayTraversal { Wide, Binary };
+/// Which instruction set the kernels use: AVX2 where the CPU has it (default), else the SSE2 baseline.
+/// The environment variable APPEL_RAY_ISA=sse2 forces the baseline for new scenes.
+enum class RayIsa { Sse2, Avx2 };
+
 /// A first hit: triangle and face ids (-1 = miss), parameter t along the ray (d not normalised),
 /// barycentrics of the hit point.
 struct RayHit {
@@ -90,6 +115,14 @@ class RayScene {
   void CountHitsBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
                       int32_t* out) const;
 
+  /// Query path (answers are bit-identical on every path; tests compare them).
+  void SetTraversal(RayTraversal t) { traversal_ = t; }
+  RayTraversal Traversal() const { return traversal_; }
+  /// Returns false (and keeps the current one) when the CPU lacks AVX2.
+  bool SetIsa(RayIsa isa);
+  RayIsa Isa() const { return isa_; }
+  static bool CpuHasAvx2();
+
   size_t TriangleCount() const { return triangleCount_; }
   size_t ReferenceCount() const { return tris_.size(); }
   const Bvh& bvh() const { return bvh_; }
@@ -98,11 +131,14 @@ class RayScene {
 
  private:
   void BuildPairNodes();
-  template <typename Visitor>
-  void Traverse(const ShearedRay& ray, double& tMax, Visitor&& visit) const;
+  void BuildWideNodes();
+  RayTrees Trees() const;
 
   Bvh bvh_;
   std::vector<PairNode> pairs_;
+  std::vector<WideNode> wide_;
+  RayTraversal traversal_ = RayTraversal::Wide;
+  RayIsa isa_ = RayIsa::Sse2;
   std::vector<TriangleRecord> tris_;   // leaf order
   std::vector<Vector3> faceNormal_;
   size_t triangleCount_ = 0;

@@ -1,0 +1,195 @@
+// Ray engine paths: the 4-wide and binary traversals, AVX2 and SSE2 kernels give bit-identical answers; APPEL_RAY_ISA=sse2 forces the baseline.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "appel/raycast.h"
+
+namespace appel {
+namespace {
+
+struct Path {
+  RayTraversal traversal;
+  RayIsa isa;
+  std::string Name() const {
+    return std::string(traversal == RayTraversal::Wide ? "wide" : "binary") + (isa == RayIsa::Avx2 ? "/avx2" : "/sse2");
+  }
+};
+
+/// Every path this CPU runs; the first is the reference (binary tree, SSE2 baseline).
+std::vector<Path> Paths() {
+  std::vector<Path> p{{RayTraversal::Binary, RayIsa::Sse2}, {RayTraversal::Wide, RayIsa::Sse2}};
+  if (RayScene::CpuHasAvx2()) {
+    p.push_back({RayTraversal::Wide, RayIsa::Avx2});
+    p.push_back({RayTraversal::Binary, RayIsa::Avx2});
+  }
+  return p;
+}
+
+/// All batched answers of one path, compared as bytes.
+struct Answers {
+  std::vector<int32_t> face, tri, count;
+  std::vector<double> t, point, pError;
+  std::vector<uint8_t> occluded, occludedTarget;
+};
+
+Answers Run(RayScene& s, const Path& path, const std::vector<double>& o, const std::vector<double>& d,
+            const std::vector<int32_t>& exclude) {
+  s.SetTraversal(path.traversal);
+  EXPECT_TRUE(s.SetIsa(path.isa));
+  const size_t n = o.size() / 3;
+  Answers a;
+  a.face.resize(n); a.tri.resize(n); a.count.resize(n); a.t.resize(n); a.point.resize(3 * n); a.pError.resize(3 * n);
+  a.occluded.resize(n); a.occludedTarget.resize(n);
+  s.IntersectBatch(o.data(), d.data(), nullptr, n, 2, a.face.data(), a.tri.data(), a.t.data(), a.point.data(),
+                   a.pError.data());
+  s.CountHitsBatch(o.data(), d.data(), nullptr, n, 2, a.count.data());
+  // Shadow rays from the hit points (start face excluded, origin offset by the point's error bound),
+  // toward the ray origins' mirror direction and toward a point target.
+  std::vector<double> so(3 * n), sd(3 * n), target(3 * n);
+  std::vector<int32_t> ex(n);
+  for (size_t i = 0; i < n; ++i) {
+    const bool hit = a.face[i] >= 0;
+    for (int k = 0; k < 3; ++k) {
+      so[3 * i + k] = hit ? a.point[3 * i + k] : o[3 * i + k];
+      sd[3 * i + k] = k == 2 ? 0.9 : (k == 0 ? 0.35 : -0.25);
+      target[3 * i + k] = o[3 * i + k];
+    }
+    ex[i] = hit ? a.face[i] : (exclude.empty() ? -1 : exclude[i]);
+  }
+  s.OccludedBatch(so.data(), sd.data(), false, ex.data(), 1, a.pError.data(), n, 2, a.occluded.data());
+  s.OccludedBatch(so.data(), target.data(), true, ex.data(), 1, nullptr, n, 2, a.occludedTarget.data());
+  return a;
+}
+
+template <typename T>
+bool SameBytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+void ExpectAllPathsAgree(RayScene& s, const std::vector<double>& o, const std::vector<double>& d) {
+  const std::vector<Path> paths = Paths();
+  const Answers ref = Run(s, paths[0], o, d, {});
+  int hits = 0;
+  for (int32_t f : ref.face) hits += f >= 0;
+  EXPECT_GT(hits, 0);
+  for (size_t p = 1; p < paths.size(); ++p) {
+    const Answers a = Run(s, paths[p], o, d, {});
+    const std::string name = paths[p].Name();
+    EXPECT_TRUE(SameBytes(a.face, ref.face)) << name;
+    EXPECT_TRUE(SameBytes(a.tri, ref.tri)) << name;
+    EXPECT_TRUE(SameBytes(a.t, ref.t)) << name;
+    EXPECT_TRUE(SameBytes(a.point, ref.point)) << name;
+    EXPECT_TRUE(SameBytes(a.pError, ref.pError)) << name;
+    EXPECT_TRUE(SameBytes(a.count, ref.count)) << name;
+    EXPECT_TRUE(SameBytes(a.occluded, ref.occluded)) << name;
+    EXPECT_TRUE(SameBytes(a.occludedTarget, ref.occludedTarget)) << name;
+  }
+}
+
+/// A closed cube [0,n]^3, each side an n x n grid of integer vertices, two triangles per cell.
+void GridCube(int n, std::vector<double>& v, std::vector<int32_t>& t, std::vector<int32_t>& f) {
+  for (int side = 0; side < 6; ++side) {
+    const int axis = side / 2;
+    const bool hi = side % 2;
+    const int base = static_cast<int>(v.size() / 3);
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; j <= n; ++j) {
+        double p[3];
+        p[axis] = hi ? n : 0;
+        p[(axis + 1) % 3] = i;
+        p[(axis + 2) % 3] = j;
+        v.insert(v.end(), {p[0], p[1], p[2]});
+      }
+    auto id = [&](int i, int j) { return base + i * (n + 1) + j; };
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const int a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
+        if (hi) t.insert(t.end(), {a, b, c, a, c, d}); else t.insert(t.end(), {a, c, b, a, d, c});
+        f.insert(f.end(), {side, side});
+      }
+  }
+}
+
+TEST(RayCastPaths, RaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswersOnEveryPath) {
+  std::vector<double> v;
+  std::vector<int32_t> t, f;
+  GridCube(6, v, t, f);
+  RayScene s;
+  ASSERT_EQ(s.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
+  // Rays aimed exactly at every grid vertex and edge midpoint through interior points (exact values).
+  std::vector<Point3> targets;
+  for (size_t k = 0; k < v.size() / 3; ++k) targets.push_back({v[3 * k], v[3 * k + 1], v[3 * k + 2]});
+  for (size_t k = 0; k < t.size(); k += 3)
+    for (int e = 0; e < 3; ++e) {
+      const Point3 a{v[3 * t[k + e]], v[3 * t[k + e] + 1], v[3 * t[k + e] + 2]};
+      const int32_t j = t[k + (e + 1) % 3];
+      targets.push_back((a + Point3(v[3 * j], v[3 * j + 1], v[3 * j + 2])) * 0.5);
+    }
+  const Point3 inner[] = {{3, 3, 3}, {1, 2, 5}, {5, 1, 2}, {2, 5, 1}};
+  std::vector<double> o, d;
+  for (const Point3& p : targets)
+    for (const Point3& c : inner) {
+      const Vector3 dir = c - p;
+      const Point3 org = p - dir * 2.0;
+      o.insert(o.end(), {org.x, org.y, org.z});
+      d.insert(d.end(), {dir.x, dir.y, dir.z});
+    }
+  ASSERT_GT(o.size() / 3, 5000u);
+  ExpectAllPathsAgree(s, o, d);
+}
+
+TEST(RayCastPaths, RandomTrianglesAndRaysGetBitIdenticalAnswersOnEveryPath) {
+  std::mt19937_64 rng(1968);
+  std::uniform_real_distribution<double> U(-10, 10), S(-1.5, 1.5);
+  std::vector<double> v;
+  std::vector<int32_t> t, f;
+  const int nt = 4000;
+  for (int i = 0; i < nt; ++i) {
+    const Point3 c{U(rng), U(rng), 0.3 * U(rng)};
+    for (int k = 0; k < 3; ++k) v.insert(v.end(), {c.x + S(rng), c.y + S(rng), c.z + 0.2 * S(rng)});
+    t.insert(t.end(), {3 * i, 3 * i + 1, 3 * i + 2});
+    f.push_back(i / 3);
+  }
+  RayScene s;
+  ASSERT_EQ(s.Build(v.data(), v.size() / 3, t.data(), f.data(), nt), Status::Ok);
+  // Coherent rows (as a roster's eye rays come) and scattered rays.
+  std::vector<double> o, d;
+  for (int r = 0; r < 64; ++r)
+    for (int c = 0; c < 64; ++c) {
+      o.insert(o.end(), {0.0, 0.0, 40.0});
+      d.insert(d.end(), {-12 + 24 * c / 63.0, -12 + 24 * r / 63.0, -40.0});
+    }
+  for (int i = 0; i < 4000; ++i) {
+    o.insert(o.end(), {U(rng), U(rng), U(rng)});
+    d.insert(d.end(), {U(rng), U(rng), U(rng)});
+  }
+  ExpectAllPathsAgree(s, o, d);
+}
+
+TEST(RayCastPaths, EnvironmentForcesTheSse2Baseline) {
+  std::vector<double> v;
+  std::vector<int32_t> t, f;
+  GridCube(2, v, t, f);
+  ASSERT_EQ(setenv("APPEL_RAY_ISA", "sse2", 1), 0);
+  RayScene forced;
+  ASSERT_EQ(forced.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
+  unsetenv("APPEL_RAY_ISA");
+  EXPECT_EQ(forced.Isa(), RayIsa::Sse2);
+  RayScene normal;
+  ASSERT_EQ(normal.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
+  EXPECT_EQ(normal.Isa(), RayScene::CpuHasAvx2() ? RayIsa::Avx2 : RayIsa::Sse2);
+  EXPECT_EQ(normal.Traversal(), RayTraversal::Wide);
+  // The forced scene answers (the baseline kernels run): a ray down onto the top face.
+  RayHit h;
+  ASSERT_TRUE(forced.Intersect({0.5, 0.7, 5}, {0, 0, -1}, 1e300, &h));
+  EXPECT_EQ(h.face, 5);
+  EXPECT_EQ(h.t, 3.0);
+}
+
+}  // namespace
+}  // namespace appel
