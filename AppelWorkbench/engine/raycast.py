@@ -65,7 +65,8 @@ class RayScene:
 
     @property
     def traversal(self):
-        """Query path: "wide" (4-wide BVH, the default) or "binary" (the reference); same answers."""
+        """Query path: "packet" (coherent rays traced together through the 4-wide BVH, the default),
+        "wide" (4-wide BVH ray by ray) or "binary" (the reference); same answers."""
         return self._core.traversal
 
     @traversal.setter

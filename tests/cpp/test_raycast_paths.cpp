@@ -1,4 +1,4 @@
-// Ray engine paths: the 4-wide and binary traversals, AVX2 and SSE2 kernels give bit-identical answers; APPEL_RAY_ISA=sse2 forces the baseline.
+// Ray engine paths: packets, the 4-wide and the binary traversals, AVX2 and SSE2 kernels give bit-identical answers; APPEL_RAY_ISA=sse2 forces the baseline.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -16,14 +16,17 @@ struct Path {
   RayTraversal traversal;
   RayIsa isa;
   std::string Name() const {
-    return std::string(traversal == RayTraversal::Wide ? "wide" : "binary") + (isa == RayIsa::Avx2 ? "/avx2" : "/sse2");
+    const char* t = traversal == RayTraversal::Packet ? "packet" : (traversal == RayTraversal::Wide ? "wide" : "binary");
+    return std::string(t) + (isa == RayIsa::Avx2 ? "/avx2" : "/sse2");
   }
 };
 
 /// Every path this CPU runs; the first is the reference (binary tree, SSE2 baseline).
 std::vector<Path> Paths() {
-  std::vector<Path> p{{RayTraversal::Binary, RayIsa::Sse2}, {RayTraversal::Wide, RayIsa::Sse2}};
+  std::vector<Path> p{{RayTraversal::Binary, RayIsa::Sse2}, {RayTraversal::Wide, RayIsa::Sse2},
+                      {RayTraversal::Packet, RayIsa::Sse2}};
   if (RayScene::CpuHasAvx2()) {
+    p.push_back({RayTraversal::Packet, RayIsa::Avx2});
     p.push_back({RayTraversal::Wide, RayIsa::Avx2});
     p.push_back({RayTraversal::Binary, RayIsa::Avx2});
   }
@@ -183,7 +186,7 @@ TEST(RayCastPaths, EnvironmentForcesTheSse2Baseline) {
   RayScene normal;
   ASSERT_EQ(normal.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
   EXPECT_EQ(normal.Isa(), RayScene::CpuHasAvx2() ? RayIsa::Avx2 : RayIsa::Sse2);
-  EXPECT_EQ(normal.Traversal(), RayTraversal::Wide);
+  EXPECT_EQ(normal.Traversal(), RayTraversal::Packet);
   // The forced scene answers (the baseline kernels run): a ray down onto the top face.
   RayHit h;
   ASSERT_TRUE(forced.Intersect({0.5, 0.7, 5}, {0, 0, -1}, 1e300, &h));

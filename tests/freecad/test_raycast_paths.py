@@ -1,4 +1,4 @@
-"""Every ray path (4-wide and binary BVH, AVX2 and SSE2 kernels) gives bit-identical first hits, points and
+"""Every ray path (packets, 4-wide and binary BVH, AVX2 and SSE2 kernels) gives bit-identical first hits, points and
 shadow answers on as1-oc-214.stp (eye rays in picture order, shadow rays toward a distant light)."""
 
 import os
@@ -43,11 +43,11 @@ def test_every_ray_path_gives_bit_identical_answers_on_as1(as1, view):
     uv = np.stack(np.meshgrid(np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n)), axis=-1).reshape(-1, 2)
     o, d = cam.eye_rays(uv, as1.radius())
     rays = RayScene(as1)
-    assert rays.traversal == "wide"
+    assert rays.traversal == "packet"
     rays.traversal, rays.isa = "binary", "sse2"
     ref = _answers(rays, o, d)
     assert ref[0].__ge__(0).mean() > 0.3 and ref[5].any() and not ref[5].all()
-    paths = [("wide", "sse2"), ("wide", "avx2"), ("binary", "avx2")]
+    paths = [("wide", "sse2"), ("packet", "sse2"), ("packet", "avx2"), ("wide", "avx2"), ("binary", "avx2")]
     for traversal, isa in paths:
         rays.traversal = traversal
         try:

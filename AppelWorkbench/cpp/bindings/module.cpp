@@ -127,11 +127,17 @@ nb::ndarray<nb::numpy, uint8_t> RayOccluded(const appel::RayScene& s, InArray<do
 }
 
 std::string RayTraversalName(const appel::RayScene& s) {
-  return s.Traversal() == appel::RayTraversal::Wide ? "wide" : "binary";
+  switch (s.Traversal()) {
+    case appel::RayTraversal::Packet: return "packet";
+    case appel::RayTraversal::Wide: return "wide";
+    default: return "binary";
+  }
 }
 void SetRayTraversal(appel::RayScene& s, const std::string& name) {
-  if (name != "wide" && name != "binary") throw nb::value_error("traversal: 'wide' or 'binary'");
-  s.SetTraversal(name == "wide" ? appel::RayTraversal::Wide : appel::RayTraversal::Binary);
+  if (name == "packet") s.SetTraversal(appel::RayTraversal::Packet);
+  else if (name == "wide") s.SetTraversal(appel::RayTraversal::Wide);
+  else if (name == "binary") s.SetTraversal(appel::RayTraversal::Binary);
+  else throw nb::value_error("traversal: 'packet', 'wide' or 'binary'");
 }
 std::string RayIsaName(const appel::RayScene& s) { return s.Isa() == appel::RayIsa::Avx2 ? "avx2" : "sse2"; }
 void SetRayIsa(appel::RayScene& s, const std::string& name) {
@@ -411,7 +417,7 @@ NB_MODULE(_appel, m) {
       .def_prop_ro("bvh_depth", [](const appel::RayScene& s) { return s.bvh().depth; })
       .def_prop_ro("bvh_nodes", [](const appel::RayScene& s) { return s.bvh().nodes.size(); })
       .def_prop_rw("traversal", &RayTraversalName, &SetRayTraversal,
-                   "Query path: 'wide' (4-wide BVH, default) or 'binary' (the reference); answers are identical.")
+                   "Query path: 'packet' (coherent rays together through the 4-wide BVH, default), 'wide' (4-wide, ray by ray) or 'binary' (the reference); answers are identical.")
       .def_prop_rw("isa", &RayIsaName, &SetRayIsa,
                    "Kernel instruction set: 'avx2' (default where the CPU has it) or 'sse2' (baseline).")
       .def("intersect", &RayIntersect, "origins"_a, "directions"_a, "tmax"_a, "threads"_a = 1,

@@ -24,6 +24,7 @@ constexpr double kSplitFraction = 32;  // references no longer than 1/32 of the 
 }  // namespace
 }  // namespace appel
 
+#pragma GCC diagnostic ignored "-Wpsabi"  // 32-byte vectors stay inside the always-inlined kernels
 // The kernels, once for the x86-64 baseline (SSE2) and once for AVX2 (chosen at run time).
 #define APPEL_RAY_ISA sse2
 #define APPEL_RAY_TARGET
@@ -130,6 +131,7 @@ Status RayScene::Build(const double* vertices, size_t nv, const int32_t* triangl
   }
   // Long triangles become several clipped references (a triangle may sit in more than one leaf).
   const double diag = nt ? Length(all.hi - all.lo) : 0;
+  sceneDiag_ = diag;
   const std::vector<PrimRef> refs = SplitTriangles(corners, diag / kSplitFraction);
   std::vector<Bounds3> boxes(refs.size());
   for (size_t k = 0; k < refs.size(); ++k) boxes[k] = refs[k].box;
@@ -268,12 +270,14 @@ bool RayScene::SetIsa(RayIsa isa) {
 RayTrees RayScene::Trees() const {
   RayTrees t;
   if (!tris_.empty()) {
-    if (traversal_ == RayTraversal::Wide) t.wide = wide_.data();
-    else t.pairs = pairs_.data();
+    if (traversal_ == RayTraversal::Binary) t.pairs = pairs_.data();
+    else t.wide = wide_.data();
+    t.packets = traversal_ == RayTraversal::Packet;
   }
   t.tris = tris_.data();
   t.faceNormal = faceNormal_.data();
   t.faceCount = FaceCount();
+  t.sceneDiag = sceneDiag_;
   return t;
 }
 

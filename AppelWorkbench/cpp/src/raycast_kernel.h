@@ -8,7 +8,7 @@ namespace APPEL_RAY_ISA {
 
 #define APPEL_RAY_INLINE __attribute__((always_inline)) inline APPEL_RAY_TARGET
 #ifdef APPEL_RAY_STATS  // profiling builds only (the callgrind harness): node visits and triangle tests
-extern long long rayStatNodes, rayStatTris;
+extern long long rayStatNodes, rayStatTris, rayStatLeaves, rayStatPackets;
 #define APPEL_RAY_COUNT(c) ++(c)
 #else
 #define APPEL_RAY_COUNT(c) (void)0
@@ -107,15 +107,16 @@ APPEL_RAY_INLINE bool HitTriangle(const ShearedRay& r, const Point3& p0, const P
 /// and a back face meet, i.e. a contour) resolve to the front-facing one; equal t and sides: the lower
 /// triangle index (so the answer does not depend on the order the traversal meets them).
 struct FirstHitVisit {
-  const ShearedRay& ray;
-  const TriangleRecord* tris;
+  const ShearedRay* ray = nullptr;
+  const TriangleRecord* tris = nullptr;
   bool found = false;
   RayHit best;
-  FirstHitVisit(const ShearedRay& r, const TriangleRecord* t) : ray(r), tris(t) {}
+  FirstHitVisit() = default;
+  FirstHitVisit(const ShearedRay& r, const TriangleRecord* t) : ray(&r), tris(t) {}
   APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
     RayHit h;
-    if (!HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) return false;
-    h.front = Dot(Cross(tri.p1 - tri.p0, tri.p2 - tri.p0), ray.d) < 0;
+    if (!HitTriangle(*ray, tri.p0, tri.p1, tri.p2, tm, &h)) return false;
+    h.front = Dot(Cross(tri.p1 - tri.p0, tri.p2 - tri.p0), ray->d) < 0;
     bool take = !found;
     if (found) {
       const double tol = h.tErr + best.tErr;
@@ -140,14 +141,15 @@ struct FirstHitVisit {
 
 /// Any hit on a face other than the excluded ones.
 struct AnyHitVisit {
-  const ShearedRay& ray;
-  int32_t excludeA, excludeB;
+  const ShearedRay* ray = nullptr;
+  int32_t excludeA = -1, excludeB = -1;
   bool blocked = false;
-  AnyHitVisit(const ShearedRay& r, int32_t a, int32_t b) : ray(r), excludeA(a), excludeB(b) {}
+  AnyHitVisit() = default;
+  AnyHitVisit(const ShearedRay& r, int32_t a, int32_t b) : ray(&r), excludeA(a), excludeB(b) {}
   APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
     if (tri.face == excludeA || tri.face == excludeB) return false;
     RayHit h;
-    if (HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) { blocked = true; return true; }
+    if (HitTriangle(*ray, tri.p0, tri.p1, tri.p2, tm, &h)) { blocked = true; return true; }
     return false;
   }
 };
@@ -178,6 +180,10 @@ typedef double v4d __attribute__((vector_size(32)));
 typedef long long v4l __attribute__((vector_size(32)));
 
 constexpr double kGrow = 1 + 2 * Gamma(3);  // Ize 2013: robust slab test in floating point
+#ifndef APPEL_RAY_SPREAD
+#define APPEL_RAY_SPREAD 16
+#endif
+constexpr double kPacketSpread = 1.0 / APPEL_RAY_SPREAD;  // packets whose beam is wider than this share of the scene go ray by ray
 
 /// Binary BVH (PairNode: both children in one 2-wide test), nearer child first. The reference path.
 template <typename Visitor>
@@ -253,6 +259,16 @@ APPEL_RAY_INLINE int LessEqualMask(v4d a, v4d b) {
 #else
   const __m128d a0 = {a[0], a[1]}, a1 = {a[2], a[3]}, b0 = {b[0], b[1]}, b1 = {b[2], b[3]};
   return _mm_movemask_pd(_mm_cmple_pd(a0, b0)) | (_mm_movemask_pd(_mm_cmple_pd(a1, b1)) << 2);
+#endif
+}
+
+/// Bit k set: lane k of a < b (ordered).
+APPEL_RAY_INLINE int LessMask(v4d a, v4d b) {
+#ifdef APPEL_RAY_AVX2
+  return _mm256_movemask_pd(_mm256_cmp_pd(a, b, _CMP_LT_OQ));
+#else
+  const __m128d a0 = {a[0], a[1]}, a1 = {a[2], a[3]}, b0 = {b[0], b[1]}, b1 = {b[2], b[3]};
+  return _mm_movemask_pd(_mm_cmplt_pd(a0, b0)) | (_mm_movemask_pd(_mm_cmplt_pd(a1, b1)) << 2);
 #endif
 }
 
@@ -344,6 +360,258 @@ APPEL_RAY_INLINE void Traverse(const RayTrees& trees, const ShearedRay& ray, dou
   else if (trees.pairs) TraverseBinary(trees.pairs, trees.tris, ray, tMax, visit);
 }
 
+// ---- Packets: coherent rays traced together (Wald et al. 2001; interval culling, Boulos et al. 2006) --
+
+#ifndef APPEL_RAY_PACKET
+#define APPEL_RAY_PACKET 16
+#endif
+constexpr int kPacket = APPEL_RAY_PACKET;
+
+/// A packet's rays, structure of arrays (lanes of 4).
+struct alignas(32) PacketRays {
+  double ox[kPacket], oy[kPacket], oz[kPacket];
+  double ix[kPacket], iy[kPacket], iz[kPacket];
+  double ixf[kPacket], iyf[kPacket], izf[kPacket];
+  double tMax[kPacket];
+  // The watertight test's per-ray shear (okx.. in each ray's own axis order) and, per lane group of
+  // four, that order when all four share it (kx[g] < 0: they differ; the group is tested ray by ray).
+  double okx[kPacket], oky[kPacket], okz[kPacket], sx[kPacket], sy[kPacket];
+  int kx[kPacket / 4], ky[kPacket / 4], kz[kPacket / 4];
+  int negX, negY, negZ;
+  // Bounds over the packet: origins, inverse directions (near planes) and grown ones (far planes).
+  double olo[3], ohi[3], ilo[3], ihi[3], iflo[3], ifhi[3];
+};
+
+APPEL_RAY_INLINE v4d Min4(v4d a, v4d b) { return a < b ? a : b; }
+APPEL_RAY_INLINE v4d Max4(v4d a, v4d b) { return a > b ? a : b; }
+APPEL_RAY_INLINE v4d Splat(double x) { return v4d{x, x, x, x}; }
+APPEL_RAY_INLINE v4d Load4(const double* p) { v4d v; std::memcpy(&v, p, sizeof v); return v; }
+
+/// Fills P from the rays; false when the packet is not coherent enough to trace together: direction
+/// signs differ, a direction component is zero (its inverse infinite), or the beam (origin spread plus
+/// direction spread over the scene) is wider than a fraction of the scene.
+APPEL_RAY_INLINE bool MakePacket(const ShearedRay* rays, const double* tMax, double sceneDiag, PacketRays& P) {
+  P.negX = rays[0].negX;
+  P.negY = rays[0].negY;
+  P.negZ = rays[0].negZ;
+  double dx[kPacket], dy[kPacket], dz[kPacket];
+  for (int r = 0; r < kPacket; ++r) {
+    const ShearedRay& ray = rays[r];
+    if (ray.negX != P.negX || ray.negY != P.negY || ray.negZ != P.negZ) return false;
+    P.ox[r] = ray.o.x; P.oy[r] = ray.o.y; P.oz[r] = ray.o.z;
+    P.ix[r] = ray.invD.x; P.iy[r] = ray.invD.y; P.iz[r] = ray.invD.z;
+    dx[r] = ray.d.x; dy[r] = ray.d.y; dz[r] = ray.d.z;
+    P.tMax[r] = tMax[r];
+    P.okx[r] = ray.okx; P.oky[r] = ray.oky; P.okz[r] = ray.okz;
+    P.sx[r] = ray.sx; P.sy[r] = ray.sy;
+  }
+  for (int g = 0; g < kPacket / 4; ++g) {
+    const ShearedRay* q = rays + 4 * g;
+    const bool same = q[1].kx == q[0].kx && q[2].kx == q[0].kx && q[3].kx == q[0].kx && q[1].ky == q[0].ky &&
+                      q[2].ky == q[0].ky && q[3].ky == q[0].ky;  // kz follows from kx, ky
+    P.kx[g] = same ? q[0].kx : -1;
+    P.ky[g] = q[0].ky;
+    P.kz[g] = q[0].kz;
+  }
+  // Bounds over the packet, four lanes at a time; a zero direction component (infinite inverse) or a
+  // non-finite origin sends the packet ray by ray.
+  const double* src[3][3] = {{P.ox, P.oy, P.oz}, {P.ix, P.iy, P.iz}, {dx, dy, dz}};
+  double lo[3][3], hi[3][3];
+  for (int w = 0; w < 3; ++w)
+    for (int a = 0; a < 3; ++a) {
+      v4d l = Load4(src[w][a]), h = l;
+      for (int g = 4; g < kPacket; g += 4) {
+        const v4d x = Load4(src[w][a] + g);
+        l = Min4(l, x);
+        h = Max4(h, x);
+      }
+      const double l01 = l[0] < l[1] ? l[0] : l[1], l23 = l[2] < l[3] ? l[2] : l[3];
+      const double h01 = h[0] > h[1] ? h[0] : h[1], h23 = h[2] > h[3] ? h[2] : h[3];
+      lo[w][a] = l01 < l23 ? l01 : l23;
+      hi[w][a] = h01 > h23 ? h01 : h23;
+    }
+  double dmax = 0, spread = 0;
+  for (int a = 0; a < 3; ++a) {
+    if (!(lo[0][a] > -kInf && hi[0][a] < kInf && lo[1][a] > -kInf && hi[1][a] < kInf)) return false;
+    P.olo[a] = lo[0][a]; P.ohi[a] = hi[0][a];
+    P.ilo[a] = lo[1][a]; P.ihi[a] = hi[1][a];
+    // The grown inverses are monotone in the inverses: their bounds are the grown bounds.
+    P.iflo[a] = lo[1][a] * kGrow; P.ifhi[a] = hi[1][a] * kGrow;
+    dmax = std::max(dmax, std::max(std::fabs(lo[2][a]), std::fabs(hi[2][a])));
+  }
+  for (int r = 0; r < kPacket; ++r) { P.ixf[r] = P.ix[r] * kGrow; P.iyf[r] = P.iy[r] * kGrow; P.izf[r] = P.iz[r] * kGrow; }
+  // The beam's width across the scene: origin spread plus direction spread (relative to the longest
+  // direction component) times the scene diagonal.
+  for (int a = 0; a < 3; ++a)
+    spread = std::max(spread, (P.ohi[a] - P.olo[a]) + sceneDiag * (hi[2][a] - lo[2][a]) / dmax);
+  return spread <= sceneDiag * kPacketSpread;
+}
+
+APPEL_RAY_INLINE double PacketMax(const double* tMax) {
+  v4d m = Load4(tMax);
+  for (int g = 4; g < kPacket; g += 4) m = Max4(m, Load4(tMax + g));
+  const double a = m[0] > m[1] ? m[0] : m[1], b = m[2] > m[3] ? m[2] : m[3];
+  return a > b ? a : b;
+}
+
+/// Bounds of a slab's t over the packet. Every ray's t = (plane - o) * inv, as that ray computes it,
+/// lies in [lo, hi]: with the packet's inverse directions of one sign, the extreme products are at
+/// known corners of the bounds (oNear = the origin bound that makes plane - o smallest on the near
+/// side, oFar largest on the far side), and rounding is monotone, so the rounded corners enclose it.
+APPEL_RAY_INLINE v4d NearLo(v4d plane, v4d oNear, v4d iLo, v4d iHi) {
+  const v4d x = plane - oNear;
+  return x >= 0.0 ? x * iLo : x * iHi;
+}
+APPEL_RAY_INLINE v4d FarHi(v4d plane, v4d oFar, v4d iLo, v4d iHi) {
+  const v4d x = plane - oFar;
+  return x >= 0.0 ? x * iHi : x * iLo;
+}
+
+APPEL_RAY_INLINE v4d Abs4(v4d x) {
+  const v4l m = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+  v4l b;
+  std::memcpy(&b, &x, sizeof b);
+  b &= m;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+/// Bit k set: HitTriangle rejects ray g + k of the packet at its first step (two certain edge-function
+/// signs differ). The four rays share the axis order P.kx[g], P.ky[g], P.kz[g].
+APPEL_RAY_INLINE int EdgeSignReject(const TriangleRecord& tri, const PacketRays& P, int g) {
+  const int kx = P.kx[g / 4], ky = P.ky[g / 4], kz = P.kz[g / 4];
+  const double* P0 = reinterpret_cast<const double*>(&tri.p0);
+  const double* P1 = reinterpret_cast<const double*>(&tri.p1);
+  const double* P2 = reinterpret_cast<const double*>(&tri.p2);
+  const v4d okx = Load4(P.okx + g), oky = Load4(P.oky + g), okz = Load4(P.okz + g);
+  const v4d sx = Load4(P.sx + g), sy = Load4(P.sy + g);
+  const v4d Bx = Splat(P1[kx]) - okx, By = Splat(P1[ky]) - oky, Bz = Splat(P1[kz]) - okz;
+  const v4d Cx = Splat(P2[kx]) - okx, Cy = Splat(P2[ky]) - oky, Cz = Splat(P2[kz]) - okz;
+  const v4d Ax = Splat(P0[kx]) - okx, Ay = Splat(P0[ky]) - oky, Az = Splat(P0[kz]) - okz;
+  const v4d bx = Bx - sx * Bz, by = By - sy * Bz;
+  const v4d cx = Cx - sx * Cz, cy = Cy - sy * Cz;
+  const v4d ax = Ax - sx * Az, ay = Ay - sy * Az;
+  const v4d g3 = Splat(Gamma(3));
+  const v4d u1 = cx * by, u2 = cy * bx, U = u1 - u2, gu = g3 * (Abs4(u1) + Abs4(u2));
+  const v4d v1 = ax * cy, v2 = ay * cx, V = v1 - v2, gv = g3 * (Abs4(v1) + Abs4(v2));
+  const v4d w1 = bx * ay, w2 = by * ax, W = w1 - w2, gw = g3 * (Abs4(w1) + Abs4(w2));
+  const int uPos = LessMask(gu, U), uNeg = LessMask(U, -gu);
+  const int vPos = LessMask(gv, V), vNeg = LessMask(V, -gv);
+  const int wPos = LessMask(gw, W), wNeg = LessMask(W, -gw);
+  return (uPos & vNeg) | (uNeg & vPos) | (wPos & (uNeg | vNeg)) | (wNeg & (uPos | vPos));
+}
+
+/// The packet through the 4-wide BVH: a node's children are culled when no ray of the packet can meet
+/// them (interval test, conservative for every ray), a leaf is tested per ray with each ray's own slab
+/// test (the same formulas as the single-ray path) and then its triangles. visit[r] sees ray r's
+/// triangles; P.tMax[r] is ray r's tMax (a visitor that returns true ends ray r).
+template <bool kOrdered, typename Visitor>
+APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* tris, PacketRays& P, Visitor* visit) {
+  const size_t loOff = offsetof(WideNode, lo), hiOff = offsetof(WideNode, hi), axisBytes = sizeof(v4d);
+  const size_t nx = (P.negX ? hiOff : loOff), fx = (P.negX ? loOff : hiOff);
+  const size_t ny = (P.negY ? hiOff : loOff) + axisBytes, fy = (P.negY ? loOff : hiOff) + axisBytes;
+  const size_t nz = (P.negZ ? hiOff : loOff) + 2 * axisBytes, fz = (P.negZ ? loOff : hiOff) + 2 * axisBytes;
+  const v4d zero = Splat(0.0);
+  double tFar = PacketMax(P.tMax);
+  APPEL_RAY_COUNT(rayStatPackets);
+  // Per axis: near planes take the smallest t over the packet, far planes the largest. With inv > 0
+  // the near t is smallest at the largest origin (ohi) and the far t largest at olo; with inv < 0
+  // the other way round.
+  const int neg[3] = {P.negX, P.negY, P.negZ};
+  v4d oN[3], oF[3], iL[3], iH[3], fL[3], fH[3];
+  for (int a = 0; a < 3; ++a) {
+    oN[a] = Splat(neg[a] ? P.olo[a] : P.ohi[a]);
+    oF[a] = Splat(neg[a] ? P.ohi[a] : P.olo[a]);
+    iL[a] = Splat(P.ilo[a]);
+    iH[a] = Splat(P.ihi[a]);
+    fL[a] = Splat(P.iflo[a]);
+    fH[a] = Splat(P.ifhi[a]);
+  }
+  struct Entry { ChildRef ref; double tNear; int32_t node, slot; };
+  Entry stack[3 * kMaxStack + 4];
+  int sp = 0;
+  Entry cur = {{0, 0}, 0, -1, -1};
+  for (;;) {
+    if (cur.ref.count == 0) {
+      const char* base = reinterpret_cast<const char*>(&nodes[cur.ref.child]);
+      const ChildRef* ref = nodes[cur.ref.child].ref;
+      APPEL_RAY_COUNT(rayStatNodes);
+      const v4d txn = NearLo(*reinterpret_cast<const v4d*>(base + nx), oN[0], iL[0], iH[0]);
+      const v4d txf = FarHi(*reinterpret_cast<const v4d*>(base + fx), oF[0], fL[0], fH[0]);
+      const v4d tyn = NearLo(*reinterpret_cast<const v4d*>(base + ny), oN[1], iL[1], iH[1]);
+      const v4d tyf = FarHi(*reinterpret_cast<const v4d*>(base + fy), oF[1], fL[1], fH[1]);
+      const v4d tzn = NearLo(*reinterpret_cast<const v4d*>(base + nz), oN[2], iL[2], iH[2]);
+      const v4d tzf = FarHi(*reinterpret_cast<const v4d*>(base + fz), oF[2], fL[2], fH[2]);
+      const v4d tn = Max4(Max4(Max4(txn, zero), tyn), tzn);
+      const v4d tf = Min4(Min4(Min4(txf, Splat(tFar)), tyf), tzf);
+      int mask = LessEqualMask(tn, tf);
+      if (mask == 0) goto pop;
+      Entry e[4];
+      int m = 0;
+      do {
+        const int k = __builtin_ctz(mask);
+        mask &= mask - 1;
+        Entry x = {ref[k], tn[k], cur.ref.child, k};
+        int j = m++;
+        if (kOrdered)
+          while (j > 0 && e[j - 1].tNear < x.tNear) { e[j] = e[j - 1]; --j; }
+        e[j] = x;
+      } while (mask);
+      for (int i = 0; i + 1 < m; ++i) stack[sp++] = e[i];
+      cur = e[m - 1];
+      continue;
+    }
+    {
+      // A leaf: each ray's own slab test against its box, then that ray's triangle tests.
+      const WideNode& parent = nodes[cur.node];
+      APPEL_RAY_COUNT(rayStatLeaves);
+      const int k = cur.slot;
+      const v4d nX = Splat(P.negX ? parent.hi[0][k] : parent.lo[0][k]), fX = Splat(P.negX ? parent.lo[0][k] : parent.hi[0][k]);
+      const v4d nY = Splat(P.negY ? parent.hi[1][k] : parent.lo[1][k]), fY = Splat(P.negY ? parent.lo[1][k] : parent.hi[1][k]);
+      const v4d nZ = Splat(P.negZ ? parent.hi[2][k] : parent.lo[2][k]), fZ = Splat(P.negZ ? parent.lo[2][k] : parent.hi[2][k]);
+      for (int g = 0; g < kPacket; g += 4) {
+        const v4d ox = Load4(P.ox + g), oy = Load4(P.oy + g), oz = Load4(P.oz + g);
+        v4d tn = Max4((nX - ox) * Load4(P.ix + g), zero);
+        tn = Max4((nY - oy) * Load4(P.iy + g), tn);
+        tn = Max4((nZ - oz) * Load4(P.iz + g), tn);
+        v4d tf = Min4((fX - ox) * Load4(P.ixf + g), Load4(P.tMax + g));
+        tf = Min4((fY - oy) * Load4(P.iyf + g), tf);
+        tf = Min4((fZ - oz) * Load4(P.izf + g), tf);
+        int mask = LessEqualMask(tn, tf);
+        if (mask == 0) continue;
+        if ((mask & (mask - 1)) == 0 || P.kx[g / 4] < 0) {
+          // One ray (or mixed axis orders): ray by ray.
+          while (mask) {
+            const int r = g + __builtin_ctz(mask);
+            mask &= mask - 1;
+            for (int32_t q = cur.ref.child; q < cur.ref.child + cur.ref.count; ++q)
+              if (visit[r](tris[q], P.tMax[r])) { P.tMax[r] = -1; break; }  // ray r is done
+          }
+          continue;
+        }
+        // Several rays: the first step of the watertight test for the four at once (the same IEEE
+        // operations as HitTriangle, lane by lane); rays it rejects are the ones HitTriangle rejects
+        // there, the others go through the full test.
+        for (int32_t q = cur.ref.child; q < cur.ref.child + cur.ref.count && mask; ++q) {
+          const int live = mask & ~EdgeSignReject(tris[q], P, g);
+          for (int bits = live; bits; bits &= bits - 1) {
+            const int r = g + __builtin_ctz(bits);
+            if (visit[r](tris[q], P.tMax[r])) { P.tMax[r] = -1; mask &= ~(1 << (r - g)); }
+          }
+        }
+      }
+      tFar = PacketMax(P.tMax);
+      if (tFar < 0) return;
+    }
+  pop:
+    for (;;) {
+      if (sp == 0) return;
+      cur = stack[--sp];
+      if (cur.tNear <= tFar) break;
+    }
+  }
+}
+
 // ---- Queries -----------------------------------------------------------------------------------------
 
 APPEL_RAY_TARGET bool Intersect(const RayTrees& trees, const Point3& o, const Vector3& d, double tMax, RayHit* hit) {
@@ -369,54 +637,80 @@ APPEL_RAY_TARGET int32_t CountHits(const RayTrees& trees, const Point3& o, const
   return visit.Count();
 }
 
+APPEL_RAY_INLINE void StoreFirstHit(const RayTrees& trees, const FirstHitVisit& visit, int64_t i, int32_t* face,
+                                    int32_t* tri, double* t, double* point, double* pError) {
+  if (visit.found) {
+    const RayHit& h = visit.best;
+    const TriangleRecord& rec = trees.tris[h.slot];
+    const Point3 p = rec.p0 * h.b0 + rec.p1 * h.b1 + rec.p2 * h.b2;
+    const Vector3 e = HitPointError(rec, h.b0, h.b1, h.b2);
+    face[i] = rec.face;
+    tri[i] = rec.tri;
+    t[i] = h.t;
+    for (int k = 0; k < 3; ++k) { point[3 * i + k] = p[k]; pError[3 * i + k] = e[k]; }
+  } else {
+    face[i] = -1;
+    tri[i] = -1;
+    t[i] = kInf;
+    for (int k = 0; k < 3; ++k) { point[3 * i + k] = std::nan(""); pError[3 * i + k] = 0; }
+  }
+}
+
 APPEL_RAY_TARGET void IntersectRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,
                                      int64_t begin, int64_t end, int32_t* face, int32_t* tri, double* t,
                                      double* point, double* pError) {
-  for (int64_t i = begin; i < end; ++i) {
-    const Point3 org(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
-    const Vector3 dir(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
-    const ShearedRay ray(org, dir);
-    double tm = tMax ? tMax[i] : kInf;
-    FirstHitVisit visit(ray, trees.tris);
-    Traverse<true>(trees, ray, tm, visit);
-    if (visit.found) {
-      const RayHit& h = visit.best;
-      const TriangleRecord& rec = trees.tris[h.slot];
-      const Point3 p = rec.p0 * h.b0 + rec.p1 * h.b1 + rec.p2 * h.b2;
-      const Vector3 e = HitPointError(rec, h.b0, h.b1, h.b2);
-      face[i] = rec.face;
-      tri[i] = rec.tri;
-      t[i] = h.t;
-      for (int k = 0; k < 3; ++k) { point[3 * i + k] = p[k]; pError[3 * i + k] = e[k]; }
-    } else {
-      face[i] = -1;
-      tri[i] = -1;
-      t[i] = kInf;
-      for (int k = 0; k < 3; ++k) { point[3 * i + k] = std::nan(""); pError[3 * i + k] = 0; }
+  ShearedRay rays[kPacket];
+  double tm[kPacket];
+  FirstHitVisit visit[kPacket];
+  PacketRays P;
+  for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
+    const int n = static_cast<int>(std::min<int64_t>(kPacket, end - i0));
+    for (int r = 0; r < n; ++r) {
+      const int64_t i = i0 + r;
+      rays[r] = ShearedRay(Point3(o[3 * i], o[3 * i + 1], o[3 * i + 2]), Vector3(d[3 * i], d[3 * i + 1], d[3 * i + 2]));
+      tm[r] = tMax ? tMax[i] : kInf;
+      visit[r] = FirstHitVisit(rays[r], trees.tris);
     }
+    if (trees.packets && n == kPacket && MakePacket(rays, tm, trees.sceneDiag, P)) {
+      TracePacket<true>(trees.wide, trees.tris, P, visit);
+    } else {
+      for (int r = 0; r < n; ++r) Traverse<true>(trees, rays[r], tm[r], visit[r]);
+    }
+    for (int r = 0; r < n; ++r) StoreFirstHit(trees, visit[r], i0 + r, face, tri, t, point, pError);
   }
 }
 
 APPEL_RAY_TARGET void OccludedRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,
                                     const int32_t* exclude, int excludeCols, const double* pError, int64_t begin,
                                     int64_t end, uint8_t* out) {
-  for (int64_t i = begin; i < end; ++i) {
-    const Point3 p(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
-    const Vector3 v(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
-    const int32_t exA = excludeCols > 0 ? exclude[excludeCols * i] : -1;
-    const int32_t exB = excludeCols > 1 ? exclude[excludeCols * i + 1] : -1;
-    const Vector3 w = toTarget ? v - p : v;
-    Point3 start = p;
-    if (exA >= 0 && exA < trees.faceCount) {
-      const Vector3 err = pError ? Vector3(pError[3 * i], pError[3 * i + 1], pError[3 * i + 2]) : Abs(p) * Gamma(7);
-      start = OffsetRayOrigin(p, err, trees.faceNormal[exA], w);
+  ShearedRay rays[kPacket];
+  double tm[kPacket];
+  AnyHitVisit visit[kPacket];
+  PacketRays P;
+  for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
+    const int n = static_cast<int>(std::min<int64_t>(kPacket, end - i0));
+    for (int r = 0; r < n; ++r) {
+      const int64_t i = i0 + r;
+      const Point3 p(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
+      const Vector3 v(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+      const int32_t exA = excludeCols > 0 ? exclude[excludeCols * i] : -1;
+      const int32_t exB = excludeCols > 1 ? exclude[excludeCols * i + 1] : -1;
+      const Vector3 w = toTarget ? v - p : v;
+      Point3 start = p;
+      if (exA >= 0 && exA < trees.faceCount) {
+        const Vector3 err = pError ? Vector3(pError[3 * i], pError[3 * i + 1], pError[3 * i + 2]) : Abs(p) * Gamma(7);
+        start = OffsetRayOrigin(p, err, trees.faceNormal[exA], w);
+      }
+      rays[r] = ShearedRay(start, toTarget ? v - start : v);
+      tm[r] = toTarget ? 1.0 : kInf;
+      visit[r] = AnyHitVisit(rays[r], exA, exB);
     }
-    const Vector3 dir = toTarget ? v - start : v;
-    const ShearedRay ray(start, dir);
-    double tm = toTarget ? 1.0 : kInf;
-    AnyHitVisit visit(ray, exA, exB);
-    Traverse<false>(trees, ray, tm, visit);
-    out[i] = visit.blocked ? 1 : 0;
+    if (trees.packets && n == kPacket && MakePacket(rays, tm, trees.sceneDiag, P)) {
+      TracePacket<false>(trees.wide, trees.tris, P, visit);
+    } else {
+      for (int r = 0; r < n; ++r) Traverse<false>(trees, rays[r], tm[r], visit[r]);
+    }
+    for (int r = 0; r < n; ++r) out[i0 + r] = visit[r].blocked ? 1 : 0;
   }
 }
 

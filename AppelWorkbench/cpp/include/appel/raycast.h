@@ -45,10 +45,13 @@ struct RayTrees {
   const TriangleRecord* tris = nullptr;
   const Vector3* faceNormal = nullptr;
   int32_t faceCount = 0;
+  bool packets = false;  // coherent groups of rays traced together through the wide tree
+  double sceneDiag = 0;
 };
 
-/// Which tree a RayScene traverses: the 4-wide one (default) or the binary one (the reference path).
-enum class RayTraversal { Wide, Binary };
+/// How a RayScene traverses: packets of coherent rays through the 4-wide tree, ray by ray otherwise
+/// (default); the 4-wide tree ray by ray; or the binary tree ray by ray (the reference path).
+enum class RayTraversal { Packet, Wide, Binary };
 /// Which instruction set the kernels use: AVX2 where the CPU has it (default), else the SSE2 baseline.
 /// The environment variable APPEL_RAY_ISA=sse2 forces the baseline for new scenes.
 enum class RayIsa { Sse2, Avx2 };
@@ -67,10 +70,11 @@ struct RayHit {
 struct ShearedRay {
   Point3 o;
   Vector3 d, invD;
-  int kx, ky, kz;
+  int kx = 0, ky = 1, kz = 2;
   double sx, sy, sz;
   double okx, oky, okz;  // the origin's components in the permuted order
   int negX, negY, negZ;
+  ShearedRay() = default;
   explicit ShearedRay(const Point3& origin, const Vector3& dir);
 };
 
@@ -137,7 +141,8 @@ class RayScene {
   Bvh bvh_;
   std::vector<PairNode> pairs_;
   std::vector<WideNode> wide_;
-  RayTraversal traversal_ = RayTraversal::Wide;
+  RayTraversal traversal_ = RayTraversal::Packet;
+  double sceneDiag_ = 0;
   RayIsa isa_ = RayIsa::Sse2;
   std::vector<TriangleRecord> tris_;   // leaf order
   std::vector<Vector3> faceNormal_;
