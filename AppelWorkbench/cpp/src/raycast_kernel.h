@@ -103,6 +103,20 @@ APPEL_RAY_INLINE bool HitTriangle(const ShearedRay& r, const Point3& p0, const P
 
 // ---- What a query does at each triangle a traversal reaches (return true: stop) ----------------------
 
+/// The last few triangles a ray tested (a split triangle sits in several leaves; a ray often meets
+/// two or three of its references in a row). Testing one again would give the same answer: a miss
+/// stays a miss (tMax only shrinks) and a kept hit would tie with itself.
+struct Mailbox {
+  int32_t id[4] = {-1, -1, -1, -1};
+  int next = 0;
+  APPEL_RAY_INLINE bool Seen(int32_t tri) {
+    if (id[0] == tri || id[1] == tri || id[2] == tri || id[3] == tri) return true;
+    id[next] = tri;
+    next = (next + 1) & 3;
+    return false;
+  }
+};
+
 /// The nearest hit. Hits whose t agree within their error bounds (a ray through an edge where a front
 /// and a back face meet, i.e. a contour) resolve to the front-facing one; equal t and sides: the lower
 /// triangle index (so the answer does not depend on the order the traversal meets them).
@@ -111,10 +125,12 @@ struct FirstHitVisit {
   const TriangleRecord* tris = nullptr;
   bool found = false;
   RayHit best;
+  Mailbox seen;
   FirstHitVisit() = default;
   FirstHitVisit(const ShearedRay& r, const TriangleRecord* t) : ray(&r), tris(t) {}
   APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
     RayHit h;
+    if (seen.Seen(tri.tri)) return false;
     if (!HitTriangle(*ray, tri.p0, tri.p1, tri.p2, tm, &h)) return false;
     h.front = Dot(Cross(tri.p1 - tri.p0, tri.p2 - tri.p0), ray->d) < 0;
     bool take = !found;
@@ -144,10 +160,11 @@ struct AnyHitVisit {
   const ShearedRay* ray = nullptr;
   int32_t excludeA = -1, excludeB = -1;
   bool blocked = false;
+  Mailbox seen;
   AnyHitVisit() = default;
   AnyHitVisit(const ShearedRay& r, int32_t a, int32_t b) : ray(&r), excludeA(a), excludeB(b) {}
   APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
-    if (tri.face == excludeA || tri.face == excludeB) return false;
+    if (tri.face == excludeA || tri.face == excludeB || seen.Seen(tri.tri)) return false;
     RayHit h;
     if (HitTriangle(*ray, tri.p0, tri.p1, tri.p2, tm, &h)) { blocked = true; return true; }
     return false;
