@@ -86,7 +86,7 @@ def bench_scene(name, scene, size, repeat):
     rays = RayScene(scene)
     build = time.perf_counter() - t0
     row = {"scene": name, "triangles": int(len(scene.triangles)), "eye_rays": int(len(o)),
-           "bvh_build_s": build, "bvh_depth": rays.bvh_depth}
+           "bvh_build_s": build, "bvh_depth": rays.bvh_depth, "traversal": rays.traversal, "isa": rays.isa}
     for th in (1, 2):
         t, cpu, hits = best_of(lambda: rays.first_hit(o, d, threads=th), repeat)
         row[f"eye_mrays_s_{th}t"] = len(o) / t / 1e6
@@ -140,8 +140,9 @@ def main(argv=None):
     if not args.skip_as1 and os.path.exists(AS1):
         rows.append(bench_scene("as1-oc-214", as1_scene(), args.size, args.repeat))
     result = {
-        "what": "ray engine (double, watertight, SAH BVH2) vs embreex 4 (float, rtcIntersect1 from Python) on the "
-                "same rays, same run",
+        "what": "ray engine (double, watertight, SAH BVH collapsed to 4-wide, packets of 16 coherent rays, AVX2 "
+                "kernels with SSE2 fallback) vs embreex 4 (float, rtcIntersect1 from Python) on the same rays, same run; "
+                "both time only the batch call",
         "when_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                     "loadavg_before": load_before, "loadavg_after": os.getloadavg()},

@@ -38,6 +38,7 @@ struct Answers {
   std::vector<int32_t> face, tri, count;
   std::vector<double> t, point, pError;
   std::vector<uint8_t> occluded, occludedTarget;
+  int64_t packets = 0, shadowPackets = 0;  // traced together (packet path only)
 };
 
 Answers Run(RayScene& s, const Path& path, const std::vector<double>& o, const std::vector<double>& d,
@@ -50,6 +51,7 @@ Answers Run(RayScene& s, const Path& path, const std::vector<double>& o, const s
   a.occluded.resize(n); a.occludedTarget.resize(n);
   s.IntersectBatch(o.data(), d.data(), nullptr, n, 2, a.face.data(), a.tri.data(), a.t.data(), a.point.data(),
                    a.pError.data());
+  a.packets = s.LastBatchPackets();
   s.CountHitsBatch(o.data(), d.data(), nullptr, n, 2, a.count.data());
   // Shadow rays from the hit points (start face excluded, origin offset by the point's error bound),
   // toward the ray origins' mirror direction and toward a point target.
@@ -65,6 +67,7 @@ Answers Run(RayScene& s, const Path& path, const std::vector<double>& o, const s
     ex[i] = hit ? a.face[i] : (exclude.empty() ? -1 : exclude[i]);
   }
   s.OccludedBatch(so.data(), sd.data(), false, ex.data(), 1, a.pError.data(), n, 2, a.occluded.data());
+  a.shadowPackets = s.LastBatchPackets();
   s.OccludedBatch(so.data(), target.data(), true, ex.data(), 1, nullptr, n, 2, a.occludedTarget.data());
   return a;
 }
@@ -74,7 +77,8 @@ bool SameBytes(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
 }
 
-void ExpectAllPathsAgree(RayScene& s, const std::vector<double>& o, const std::vector<double>& d) {
+/// coherent: the rays come in coherent runs, so the packet path must trace most of them together.
+void ExpectAllPathsAgree(RayScene& s, const std::vector<double>& o, const std::vector<double>& d, bool coherent = false) {
   const std::vector<Path> paths = Paths();
   const Answers ref = Run(s, paths[0], o, d, {});
   int hits = 0;
@@ -91,6 +95,13 @@ void ExpectAllPathsAgree(RayScene& s, const std::vector<double>& o, const std::v
     EXPECT_TRUE(SameBytes(a.count, ref.count)) << name;
     EXPECT_TRUE(SameBytes(a.occluded, ref.occluded)) << name;
     EXPECT_TRUE(SameBytes(a.occludedTarget, ref.occludedTarget)) << name;
+    if (paths[p].traversal != RayTraversal::Packet) {
+      EXPECT_EQ(a.packets, 0) << name;
+    }
+    if (coherent && paths[p].traversal == RayTraversal::Packet) {
+      EXPECT_GT(a.packets, static_cast<int64_t>(o.size() / 3 / 16 / 2)) << name;
+      EXPECT_GT(a.shadowPackets, 0) << name;
+    }
   }
 }
 
@@ -146,6 +157,30 @@ TEST(RayCastPaths, RaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswersOnEver
   ExpectAllPathsAgree(s, o, d);
 }
 
+TEST(RayCastPaths, CoherentRaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswersInPackets) {
+  // Packets: parallel and perspective rays in picture order through a 1/32 lattice on the top face
+  // of the grid cube, which holds every vertex, edge and diagonal of its triangles (exact values).
+  std::vector<double> v;
+  std::vector<int32_t> t, f;
+  GridCube(6, v, t, f);
+  RayScene s;
+  ASSERT_EQ(s.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
+  const Vector3 dir{0.125, 0.25, -1};
+  const Point3 eye{3.0, 2.5, 20};
+  for (int family = 0; family < 2; ++family) {
+    std::vector<double> o, d;
+    for (int l = 0; l <= 192; ++l)
+      for (int k = 0; k <= 192; ++k) {
+        const Point3 p{k / 32.0, l / 32.0, 6.0};
+        const Vector3 w = family == 0 ? dir : p - eye;
+        const Point3 org = family == 0 ? p - dir * 4.0 : eye;
+        o.insert(o.end(), {org.x, org.y, org.z});
+        d.insert(d.end(), {w.x, w.y, w.z});
+      }
+    ExpectAllPathsAgree(s, o, d, true);
+  }
+}
+
 TEST(RayCastPaths, RandomTrianglesAndRaysGetBitIdenticalAnswersOnEveryPath) {
   std::mt19937_64 rng(1968);
   std::uniform_real_distribution<double> U(-10, 10), S(-1.5, 1.5);
@@ -162,16 +197,20 @@ TEST(RayCastPaths, RandomTrianglesAndRaysGetBitIdenticalAnswersOnEveryPath) {
   ASSERT_EQ(s.Build(v.data(), v.size() / 3, t.data(), f.data(), nt), Status::Ok);
   // Coherent rows (as a roster's eye rays come) and scattered rays.
   std::vector<double> o, d;
-  for (int r = 0; r < 64; ++r)
-    for (int c = 0; c < 64; ++c) {
+  for (int r = 0; r < 96; ++r)
+    for (int c = 0; c < 256; ++c) {
       o.insert(o.end(), {0.0, 0.0, 40.0});
-      d.insert(d.end(), {-12 + 24 * c / 63.0, -12 + 24 * r / 63.0, -40.0});
+      d.insert(d.end(), {-12 + 24 * c / 255.0, -12 + 24 * r / 95.0, -40.0});
     }
   for (int i = 0; i < 4000; ++i) {
     o.insert(o.end(), {U(rng), U(rng), U(rng)});
     d.insert(d.end(), {U(rng), U(rng), U(rng)});
   }
   ExpectAllPathsAgree(s, o, d);
+  // The coherent rows alone: the packet path traces them together.
+  o.resize(3 * 96 * 256);
+  d.resize(3 * 96 * 256);
+  ExpectAllPathsAgree(s, o, d, true);
 }
 
 TEST(RayCastPaths, EnvironmentForcesTheSse2Baseline) {

@@ -302,9 +302,11 @@ void RayScene::IntersectBatch(const double* o, const double* d, const double* tM
   const RayTrees trees = Trees();
   auto* range = isa_ == RayIsa::Avx2 ? &avx2::IntersectRange : &sse2::IntersectRange;
   const int64_t count = static_cast<int64_t>(n);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads))
+  int64_t packets = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads)) reduction(+ : packets)
   for (int64_t c = 0; c < count; c += kChunk)
-    range(trees, o, d, tMax, c, std::min(count, c + kChunk), face, tri, t, point, pError);
+    packets += range(trees, o, d, tMax, c, std::min(count, c + kChunk), face, tri, t, point, pError);
+  lastPackets_ = packets;
 }
 
 void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, const int32_t* exclude,
@@ -312,9 +314,11 @@ void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, co
   const RayTrees trees = Trees();
   auto* range = isa_ == RayIsa::Avx2 ? &avx2::OccludedRange : &sse2::OccludedRange;
   const int64_t count = static_cast<int64_t>(n);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads))
+  int64_t packets = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads)) reduction(+ : packets)
   for (int64_t c = 0; c < count; c += kChunk)
-    range(trees, o, d, toTarget, exclude, excludeCols, pError, c, std::min(count, c + kChunk), out);
+    packets += range(trees, o, d, toTarget, exclude, excludeCols, pError, c, std::min(count, c + kChunk), out);
+  lastPackets_ = packets;
 }
 
 void RayScene::CountHitsBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,

@@ -673,9 +673,11 @@ APPEL_RAY_INLINE void StoreFirstHit(const RayTrees& trees, const FirstHitVisit& 
   }
 }
 
-APPEL_RAY_TARGET void IntersectRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,
-                                     int64_t begin, int64_t end, int32_t* face, int32_t* tri, double* t,
-                                     double* point, double* pError) {
+/// Returns the number of packets traced together (the rest went ray by ray).
+APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,
+                                        int64_t begin, int64_t end, int32_t* face, int32_t* tri, double* t,
+                                        double* point, double* pError) {
+  int64_t packets = 0;
   ShearedRay rays[kPacket];
   double tm[kPacket];
   FirstHitVisit visit[kPacket];
@@ -690,16 +692,19 @@ APPEL_RAY_TARGET void IntersectRange(const RayTrees& trees, const double* o, con
     }
     if (trees.packets && n == kPacket && MakePacket(rays, tm, trees.sceneDiag, P)) {
       TracePacket<true>(trees.wide, trees.tris, P, visit);
+      ++packets;
     } else {
       for (int r = 0; r < n; ++r) Traverse<true>(trees, rays[r], tm[r], visit[r]);
     }
     for (int r = 0; r < n; ++r) StoreFirstHit(trees, visit[r], i0 + r, face, tri, t, point, pError);
   }
+  return packets;
 }
 
-APPEL_RAY_TARGET void OccludedRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,
-                                    const int32_t* exclude, int excludeCols, const double* pError, int64_t begin,
-                                    int64_t end, uint8_t* out) {
+APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,
+                                       const int32_t* exclude, int excludeCols, const double* pError, int64_t begin,
+                                       int64_t end, uint8_t* out) {
+  int64_t packets = 0;
   ShearedRay rays[kPacket];
   double tm[kPacket];
   AnyHitVisit visit[kPacket];
@@ -724,11 +729,13 @@ APPEL_RAY_TARGET void OccludedRange(const RayTrees& trees, const double* o, cons
     }
     if (trees.packets && n == kPacket && MakePacket(rays, tm, trees.sceneDiag, P)) {
       TracePacket<false>(trees.wide, trees.tris, P, visit);
+      ++packets;
     } else {
       for (int r = 0; r < n; ++r) Traverse<false>(trees, rays[r], tm[r], visit[r]);
     }
     for (int r = 0; r < n; ++r) out[i0 + r] = visit[r].blocked ? 1 : 0;
   }
+  return packets;
 }
 
 APPEL_RAY_TARGET void CountHitsRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,

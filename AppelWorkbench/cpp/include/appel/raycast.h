@@ -126,6 +126,8 @@ class RayScene {
   bool SetIsa(RayIsa isa);
   RayIsa Isa() const { return isa_; }
   static bool CpuHasAvx2();
+  /// Packets of rays the last IntersectBatch/OccludedBatch traced together (tests, benchmarks).
+  int64_t LastBatchPackets() const { return lastPackets_; }
 
   size_t TriangleCount() const { return triangleCount_; }
   size_t ReferenceCount() const { return tris_.size(); }
@@ -143,6 +145,7 @@ class RayScene {
   std::vector<WideNode> wide_;
   RayTraversal traversal_ = RayTraversal::Packet;
   double sceneDiag_ = 0;
+  mutable int64_t lastPackets_ = 0;  // not thread-safe: for tests and benchmarks only
   RayIsa isa_ = RayIsa::Sse2;
   std::vector<TriangleRecord> tris_;   // leaf order
   std::vector<Vector3> faceNormal_;
