@@ -41,26 +41,6 @@ constexpr double kSplitFraction = 32;  // references no longer than 1/32 of the 
 
 namespace appel {
 
-ShearedRay::ShearedRay(const Point3& origin, const Vector3& dir) : o(origin), d(dir) {
-  invD = {1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
-  negX = std::signbit(invD.x);
-  negY = std::signbit(invD.y);
-  negZ = std::signbit(invD.z);
-  kz = MaxDimension(Abs(d));
-  kx = kz == 2 ? 0 : kz + 1;
-  ky = kx == 2 ? 0 : kx + 1;
-  // Indexed loads instead of Vector3::operator[] (a chain of selects); the same values.
-  const double* D = reinterpret_cast<const double*>(&d);
-  const double* O = reinterpret_cast<const double*>(&o);
-  if (D[kz] < 0) std::swap(kx, ky);  // keep the winding
-  sx = D[kx] / D[kz];
-  sy = D[ky] / D[kz];
-  sz = 1.0 / D[kz];
-  okx = O[kx];
-  oky = O[ky];
-  okz = O[kz];
-}
-
 bool IntersectTriangle(const ShearedRay& r, const Point3& p0, const Point3& p1, const Point3& p2, double tMax,
                        RayHit* hit) {
   return sse2::HitTriangle(r, p0, p1, p2, tMax, hit);
@@ -272,7 +252,7 @@ RayTrees RayScene::Trees() const {
   if (!tris_.empty()) {
     if (traversal_ == RayTraversal::Binary) t.pairs = pairs_.data();
     else t.wide = wide_.data();
-    t.packets = traversal_ == RayTraversal::Packet;
+    t.packets = traversal_ == RayTraversal::Packet && !wide_.empty();
   }
   t.tris = tris_.data();
   t.faceNormal = faceNormal_.data();

@@ -197,10 +197,7 @@ typedef double v4d __attribute__((vector_size(32)));
 typedef long long v4l __attribute__((vector_size(32)));
 
 constexpr double kGrow = 1 + 2 * Gamma(3);  // Ize 2013: robust slab test in floating point
-#ifndef APPEL_RAY_SPREAD
-#define APPEL_RAY_SPREAD 16
-#endif
-constexpr double kPacketSpread = 1.0 / APPEL_RAY_SPREAD;  // packets whose beam is wider than this share of the scene go ray by ray
+constexpr double kPacketSpread = 1.0 / 32;  // packets whose beam is wider than this share of the scene go ray by ray
 
 /// Binary BVH (PairNode: both children in one 2-wide test), nearer child first. The reference path.
 template <typename Visitor>
@@ -379,10 +376,7 @@ APPEL_RAY_INLINE void Traverse(const RayTrees& trees, const ShearedRay& ray, dou
 
 // ---- Packets: coherent rays traced together (Wald et al. 2001; interval culling, Boulos et al. 2006) --
 
-#ifndef APPEL_RAY_PACKET
-#define APPEL_RAY_PACKET 16
-#endif
-constexpr int kPacket = APPEL_RAY_PACKET;
+constexpr int kPacket = 16;  // 8 and 32 measured worse (callgrind, bench scenes)
 
 /// A packet's rays, structure of arrays (lanes of 4).
 struct alignas(32) PacketRays {

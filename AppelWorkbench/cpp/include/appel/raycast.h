@@ -1,7 +1,9 @@
 // Ray casting against the scene's triangles: watertight first-hit and any-hit queries, batched and threaded.
 #pragma once
 #include <cstddef>
+#include <cmath>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "appel/bvh.h"
@@ -77,6 +79,27 @@ struct ShearedRay {
   ShearedRay() = default;
   explicit ShearedRay(const Point3& origin, const Vector3& dir);
 };
+
+inline ShearedRay::ShearedRay(const Point3& origin, const Vector3& dir) : o(origin), d(dir) {
+  invD = {1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
+  negX = std::signbit(invD.x);
+  negY = std::signbit(invD.y);
+  negZ = std::signbit(invD.z);
+  kz = MaxDimension(Abs(d));
+  kx = kz == 2 ? 0 : kz + 1;
+  ky = kx == 2 ? 0 : kx + 1;
+  // Indexed loads instead of Vector3::operator[] (a chain of selects); the same values.
+  const double* D = reinterpret_cast<const double*>(&d);
+  const double* O = reinterpret_cast<const double*>(&o);
+  if (D[kz] < 0) std::swap(kx, ky);  // keep the winding
+  sx = D[kx] / D[kz];
+  sy = D[ky] / D[kz];
+  sz = 1.0 / D[kz];
+  okx = O[kx];
+  oky = O[ky];
+  okz = O[kz];
+}
+
 
 /// Watertight ray/triangle test with a fixed tie-break: the 2D edge functions' signs are exact
 /// (a filter, then exact arithmetic), and a zero edge function is resolved by a symbolic
