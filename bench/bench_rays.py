@@ -26,7 +26,7 @@ from AppelWorkbench.engine.scene import Camera  # noqa: E402
 from AppelWorkbench.output.atomic import atomic_write  # noqa: E402
 from bench.embree_oracle import embree_rays  # noqa: E402
 
-AS1 = "/work/shared/models/as1-oc-214.stp"
+from bench.models import AS1  # noqa: E402
 LIGHT = np.array([0.35, -0.25, 0.9]) / np.linalg.norm([0.35, -0.25, 0.9])
 
 
