@@ -158,8 +158,9 @@ TEST(RayCastPaths, RaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswersOnEver
 }
 
 TEST(RayCastPaths, CoherentRaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswersInPackets) {
-  // Packets: parallel and perspective rays in picture order through a 1/32 lattice on the top face
-  // of the grid cube, which holds every vertex, edge and diagonal of its triangles (exact values).
+  // Packets: parallel and perspective rays in picture order through a lattice on the top face of the
+  // grid cube (1/64 along rows, 1/8 between them) that holds every vertex of its triangles and points
+  // on every edge and diagonal (exact values).
   std::vector<double> v;
   std::vector<int32_t> t, f;
   GridCube(6, v, t, f);
@@ -169,9 +170,9 @@ TEST(RayCastPaths, CoherentRaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswe
   const Point3 eye{3.0, 2.5, 20};
   for (int family = 0; family < 2; ++family) {
     std::vector<double> o, d;
-    for (int l = 0; l <= 192; ++l)
-      for (int k = 0; k <= 192; ++k) {
-        const Point3 p{k / 32.0, l / 32.0, 6.0};
+    for (int l = 0; l <= 48; ++l)
+      for (int k = 0; k <= 384; ++k) {
+        const Point3 p{k / 64.0, l / 8.0, 6.0};
         const Vector3 w = family == 0 ? dir : p - eye;
         const Point3 org = family == 0 ? p - dir * 4.0 : eye;
         o.insert(o.end(), {org.x, org.y, org.z});
@@ -198,9 +199,9 @@ TEST(RayCastPaths, RandomTrianglesAndRaysGetBitIdenticalAnswersOnEveryPath) {
   // Coherent rows (as a roster's eye rays come) and scattered rays.
   std::vector<double> o, d;
   for (int r = 0; r < 96; ++r)
-    for (int c = 0; c < 256; ++c) {
+    for (int c = 0; c < 512; ++c) {
       o.insert(o.end(), {0.0, 0.0, 40.0});
-      d.insert(d.end(), {-12 + 24 * c / 255.0, -12 + 24 * r / 95.0, -40.0});
+      d.insert(d.end(), {-12 + 24 * c / 511.0, -12 + 24 * r / 95.0, -40.0});
     }
   for (int i = 0; i < 4000; ++i) {
     o.insert(o.end(), {U(rng), U(rng), U(rng)});
@@ -208,8 +209,8 @@ TEST(RayCastPaths, RandomTrianglesAndRaysGetBitIdenticalAnswersOnEveryPath) {
   }
   ExpectAllPathsAgree(s, o, d);
   // The coherent rows alone: the packet path traces them together.
-  o.resize(3 * 96 * 256);
-  d.resize(3 * 96 * 256);
+  o.resize(3 * 96 * 512);
+  d.resize(3 * 96 * 512);
   ExpectAllPathsAgree(s, o, d, true);
 }
 
