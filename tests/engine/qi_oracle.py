@@ -24,12 +24,28 @@ def _displaced_side(u, v):
     return 1 if v[0] > u[0] else -1
 
 
+def _side_on_line(u, v, a, b, t):
+    """The documented tie rule for the point a + t (b - a) of the line a-b, displaced by
+    eps*(1,0) + eps^2*(0,1), against the directed line u -> v: the exact sides of the displaced ends,
+    and where they differ, t against the exact crossing parameter."""
+    def side(w):
+        o = _exact_cross(u, v, w)
+        return (1 if o > 0 else -1) if o != 0 else _displaced_side(u, v)
+    oa, ob = side(a), side(b)
+    if oa == ob:
+        return oa
+    fa, fb = _exact_cross(u, v, a), _exact_cross(u, v, b)
+    tc = min(Fraction(1), max(Fraction(0), fa / (fa - fb)))
+    return oa if Fraction(float(t)) < tc else ob
+
+
 def ray_count(scene, camera, points_screen, exclude_faces, depth_tol, margin=1e-9, lines=None):
     """Hiding triangles strictly in front of each screen point; None where a point is within `margin`
     of a triangle's projected edge (ambiguous for a float oracle, so not counted), except where the
-    point is decided exactly: lines[i] = (a, b), the screen ends of the point's line; where the point
-    lies exactly on an edge collinear with its line, the documented displacement rule decides (the
-    line moved by eps*(1,0) + eps^2*(0,1))."""
+    point is decided exactly: lines[i] = (a, b) or (a, b, t), the screen ends of the point's line
+    (and its parameter on it, else found by projection); then the documented displacement rule
+    decides (the line moved by eps*(1,0) + eps^2*(0,1): exact sides of its ends, and where they differ
+    the parameter against the crossing's)."""
     S = screen(scene, camera)
     T = scene.triangles.copy()
     n = scene.face_normal[scene.tri_face]
@@ -44,6 +60,12 @@ def ray_count(scene, camera, points_screen, exclude_faces, depth_tol, margin=1e-
     nrm = np.cross(b - a, c - a)
     out = []
     lines = [None] * len(points_screen) if lines is None else lines
+    def line_t(ln):
+        if len(ln) > 2:
+            return float(ln[2])
+        d = np.asarray(ln[1][:2], float) - np.asarray(ln[0][:2], float)
+        return float(np.dot(p[:2] - np.asarray(ln[0][:2]), d) / max(float(np.dot(d, d)), 1e-300))
+
     for p, ex, ln in zip(points_screen, exclude_faces, lines):
         def side(u, v):
             e = v - u
@@ -66,12 +88,13 @@ def ray_count(scene, camera, points_screen, exclude_faces, depth_tol, margin=1e-
             tri = [a[t], b[t], c[t]] if sgn[t] > 0 else [a[t], c[t], b[t]]
             for k in range(3):
                 u, v = tri[k], tri[(k + 1) % 3]
-                o = _exact_cross(u, v, p)
-                if o == 0:
-                    if ln is None or _exact_cross(u, v, ln[0]) != 0 or _exact_cross(u, v, ln[1]) != 0:
+                if ln is not None:
+                    o = _side_on_line(u, v, ln[0], ln[1], line_t(ln))
+                else:
+                    o = _exact_cross(u, v, p)
+                    if o == 0:
                         ambiguous = True
                         break
-                    o = _displaced_side(u, v)
                 if o <= 0:
                     inside = False
                     break

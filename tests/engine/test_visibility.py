@@ -89,7 +89,7 @@ def test_every_piece_equals_a_numpy_ray_count_at_its_midpoint(seed):
     mid = S[e[:, 0]] + tm * (S[e[:, 1]] - S[e[:, 0]])
     ex = [s.faces_of_edge(k) for k in p["edge"]]
     tol = 1e-7 * 2 * s.radius()
-    counts = ray_count(s, cam, mid, ex, tol, lines=list(zip(S[e[:, 0]], S[e[:, 1]])))
+    counts = ray_count(s, cam, mid, ex, tol, lines=list(zip(S[e[:, 0]], S[e[:, 1]], tm[:, 0])))
     decided = [(c, q) for c, q in zip(counts, p["qi"]) if c is not None]
     assert len(decided) > 0.95 * len(counts)
     assert all(c == q for c, q in decided), [(c, q) for c, q in decided if c != q][:5]

@@ -22,7 +22,7 @@ from qi_oracle import ray_count, screen  # noqa: E402
 MODELS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "models")
 if not os.path.isdir(MODELS):
     MODELS = "/work/shared/models"
-ALL_MODELS = ["as1-oc-214.stp", "as1_pe_203.stp", "face_recognition_sample_part.stp"]
+ALL_MODELS = ["as1-oc-214.stp", "as1_pe_203.stp", "face_recognition_sample_part.stp", "splinecage.stp"]
 QUICK_MODELS = ["face_recognition_sample_part.stp"]
 VIEWS = [((1, 1, 1), (0, 0, 1)), ((1, -1, 0.5), (0, 0, 1)), ((0, 0, 1), (0, 1, 0)), ((-1, -2, 0.7), (0, 0, 1))]
 FULL = os.environ.get("APPEL_HLR_FULL") == "1"
@@ -62,7 +62,7 @@ def test_every_piece_qi_equals_a_direct_ray_count_at_its_midpoint(model, view, u
     e = scene.edges[p["edge"]]
     mid = S[e[:, 0]] + p["t"].mean(axis=1)[:, None] * (S[e[:, 1]] - S[e[:, 0]])
     ex = [scene.faces_of_edge(k) for k in p["edge"]]
-    counts = ray_count(scene, cam, mid, ex, deflection, margin=1e-7, lines=list(zip(S[e[:, 0]], S[e[:, 1]])))
+    counts = ray_count(scene, cam, mid, ex, deflection, margin=1e-7, lines=list(zip(S[e[:, 0]], S[e[:, 1]], p["t"].mean(axis=1))))
     decided = [(k, c) for k, c in enumerate(counts) if c is not None]
     assert len(decided) >= 0.98 * len(counts)
     wrong = [(k, c, int(p["qi"][k])) for k, c in decided if c != p["qi"][k]]

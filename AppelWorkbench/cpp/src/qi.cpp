@@ -9,6 +9,9 @@
 namespace appel {
 namespace {
 
+/// Shortest run kept, as a fraction of its line.
+constexpr double kTinyRun = 1e-9;
+
 inline int Sign(double v) { return (v > 0) - (v < 0); }
 
 /// Orientation of the point p displaced by eps*(1,0)+eps^2*(0,1) against the fixed line c0 -> c1.
@@ -33,6 +36,43 @@ inline int OrientDisplacedLine(const Point3& a, const Point3& b, const Point3& w
   o = Sign(b.y - a.y);
   if (o != 0) return o;
   return Sign(a.x - b.x);
+}
+
+/// Parameter t of the point where the line a-b meets the line through c0, c1 (float). Always computed
+/// from the endpoint with the smaller vertex id first (callers pass them so), so the walk, the sweep
+/// and the count get the very same number for one triangle edge.
+/// When the two lines are nearly parallel the double cross products cancel; then they are redone in
+/// binary128 (differences and products of doubles are exact there), so t is accurate to ~1e-16 however
+/// flat the crossing.
+inline double CrossT(const Point3& c0, const Point3& c1, const Point3& a, const Point3& b) {
+  const double ex = c1.x - c0.x, ey = c1.y - c0.y;
+  const double pa = ex * (a.y - c0.y), qa = ey * (a.x - c0.x), pb = ex * (b.y - c0.y), qb = ey * (b.x - c0.x);
+  const double fa = pa - qa, fb = pb - qb;
+  const double err = 8.9e-16 * (std::fabs(pa) + std::fabs(qa) + std::fabs(pb) + std::fabs(qb));
+  double t;
+  if (err <= 1e-13 * (std::fabs(fa) + std::fabs(fb))) {
+    const double den = fa - fb;
+    t = den != 0 ? fa / den : 0.5;
+  } else {
+    using Q = __float128;
+    const Q qex = Q(c1.x) - Q(c0.x), qey = Q(c1.y) - Q(c0.y);
+    const Q ga = qex * (Q(a.y) - Q(c0.y)) - qey * (Q(a.x) - Q(c0.x));
+    const Q gb = qex * (Q(b.y) - Q(c0.y)) - qey * (Q(b.x) - Q(c0.x));
+    const Q den = ga - gb;
+    t = den != 0 ? static_cast<double>(ga / den) : 0.5;
+  }
+  return t < 0 ? 0.0 : (t > 1 ? 1.0 : t);
+}
+
+/// The tie rule for points of a line (docs/hidden-lines.md): side of the point a + t (b - a) of the
+/// displaced line a'-b' against the directed line c0 -> c1 (c0, c1 given in vertex-id order; `flip`
+/// reverses the direction). Decided by the exact sides of the displaced ends; where they differ, by t
+/// against the crossing parameter CrossT. A point of the line is never "on" an edge, and the walk, the
+/// sweep and the ray count use this one function, so they cannot disagree at a tie.
+inline int SideOnLine(const Point3& c0, const Point3& c1, bool flip, const Point3& a, const Point3& b, double t) {
+  const int oa = OrientDisplacedPoint(c0, c1, a.x, a.y), ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
+  const int s = (oa == ob) ? oa : (t < CrossT(c0, c1, a, b) ? oa : ob);
+  return flip ? -s : s;
 }
 
 inline uint64_t EdgeKey(int32_t u, int32_t v) {
@@ -267,16 +307,20 @@ int ViewMesh::CountHidingOnLine(const Point3& a, const Point3& b, double t, cons
     const Box2& bx = triBox_[tr];
     if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
     if (Excluded(triFace_[tr], exclude, nExclude)) return;
-    const std::array<int32_t, 3>& v = tri_[tr];
-    for (int j = 0; j < 3; ++j) {
-      const Point3 &c0 = sv_[v[j]], &c1 = sv_[v[(j + 1) % 3]];
-      const bool collinear = Orient2d(c0.x, c0.y, c1.x, c1.y, a.x, a.y) == 0 && Orient2d(c0.x, c0.y, c1.x, c1.y, b.x, b.y) == 0;
-      const int o = collinear ? DisplacedSide(c0, c1) : OrientDisplacedPoint(c0, c1, p.x, p.y);
-      if (o <= 0) return;
-    }
+    if (!InsideOnLine(tr, a, b, t)) return;
     if (PlaneDepth(tr, p.x, p.y) - p.z > depthTol_) ++count;
   });
   return count;
+}
+
+bool ViewMesh::InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double t) const {
+  const std::array<int32_t, 3>& v = tri_[tr];
+  for (int j = 0; j < 3; ++j) {
+    const int32_t u = v[j], w = v[(j + 1) % 3];
+    const bool flip = u > w;
+    if (SideOnLine(sv_[flip ? w : u], sv_[flip ? u : w], flip, a, b, t) <= 0) return false;
+  }
+  return true;
 }
 
 int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclude) {
@@ -297,21 +341,18 @@ int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclu
 }
 
 bool ViewMesh::ClipToTriangle(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const {
+  // The same rule as InsideOnLine: exact sides of the displaced ends, the crossing parameter CrossT.
   const std::array<int32_t, 3>& v = tri_[t];
   double l = *lo, h = *hi;
   for (int k = 0; k < 3; ++k) {
-    const Point3 &p = sv_[v[k]], &q = sv_[v[(k + 1) % 3]];
-    const double ex = q.x - p.x, ey = q.y - p.y;
-    const double f0 = ex * (a.y - p.y) - ey * (a.x - p.x);
-    const double f1 = ex * (b.y - p.y) - ey * (b.x - p.x);
-    if (Orient2d(p.x, p.y, q.x, q.y, a.x, a.y) == 0 && Orient2d(p.x, p.y, q.x, q.y, b.x, b.y) == 0) {
-      if (DisplacedSide(p, q) <= 0) return false;  // collinear: the displacement rule decides
-      continue;
-    }
-    const double df = f1 - f0;  // f(t) = f0 + t df >= 0 inside
-    if (df == 0) { if (f0 <= 0) return false; continue; }
-    const double r = -f0 / df;
-    if (df > 0) l = std::max(l, r); else h = std::min(h, r);
+    const int32_t u = v[k], w = v[(k + 1) % 3];
+    const bool flip = u > w;
+    const Point3 &c0 = sv_[flip ? w : u], &c1 = sv_[flip ? u : w];
+    int oa = OrientDisplacedPoint(c0, c1, a.x, a.y), ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
+    if (flip) { oa = -oa; ob = -ob; }
+    if (oa == ob) { if (oa <= 0) return false; continue; }
+    const double r = CrossT(c0, c1, a, b);
+    if (oa > 0) h = std::min(h, r); else l = std::max(l, r);  // inside for t < r, or for t > r
     if (!(l < h)) return false;
   }
   *lo = l; *hi = h;
@@ -368,7 +409,6 @@ std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int3
   // (exact, with the symbolic displacement) where the contour is strictly nearer the eye.
   std::vector<Event> events;
   Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
-  const double dx = b.x - a.x, dy = b.y - a.y;
   contourGrid_.Query(q, [&](uint32_t ci) {
     const ContourEdge& c = contours_[ci];
     if (c.v0 == va || c.v1 == va || c.v0 == vb || c.v1 == vb) return;
@@ -378,18 +418,17 @@ std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int3
     if (oa == ob) return;
     const int o0 = OrientDisplacedLine(a, b, c0), o1 = OrientDisplacedLine(a, b, c1);
     if (o0 == o1) return;
-    // Depth at the crossing: the contour must be nearer the eye by more than the depth tolerance.
-    const double ex = c1.x - c0.x, ey = c1.y - c0.y;
-    const double den = dx * ey - dy * ex;
-    double t = den != 0 ? ((c0.x - a.x) * ey - (c0.y - a.y) * ex) / den : 0.5;
-    double sc = den != 0 ? ((c0.x - a.x) * dy - (c0.y - a.y) * dx) / den : 0.5;
-    t = std::min(1.0, std::max(0.0, t));
-    sc = std::min(1.0, std::max(0.0, sc));
-    const double zc = c0.z + sc * (c1.z - c0.z), ze = a.z + t * (b.z - a.z);
-    if (!(zc - ze > depthTol_)) return;
+    // The crossing parameter is the one the count uses for this edge (CrossT, v0 < v1); each hiding
+    // triangle on the contour counts if its plane is nearer the eye there by more than the depth
+    // tolerance, the very test of the ray count.
+    const double t = CrossT(c0, c1, a, b);
+    const Point3 pc = a + (b - a) * t;
     int weight = 0;
-    for (uint32_t k = c.triBegin; k < c.triEnd; ++k)
-      if (!Excluded(triFace_[contourTri_[k]], exclude, nExclude)) weight += contourSide_[k];
+    for (uint32_t k = c.triBegin; k < c.triEnd; ++k) {
+      const int32_t tr = contourTri_[k];
+      if (Excluded(triFace_[tr], exclude, nExclude)) continue;
+      if (PlaneDepth(tr, pc.x, pc.y) - pc.z > depthTol_) weight += contourSide_[k];
+    }
     if (weight == 0) return;
     // Sign from the side of the hiding surface: leaving side oa, entering the other (Appel Fig. 8).
     events.push_back({t, -oa * weight});
@@ -460,12 +499,14 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
       ++r.stats.reseeded;
       pieces = vm.Sweep(a, b, ex, nex);
     }
-    // Runs shorter than 1e-6 of the scene are rounding noise at line ends: absorb them.
-    const double minT = 1e-6 * vm.sceneSize() / std::max(1e-300, std::hypot(b.x - a.x, b.y - a.y));
+    // Runs shorter than 1e-9 of the line are below what its parameter resolves (crossings a few ulps
+    // apart at a vertex): the neighbour before takes them (the first run's successor, at t = 0).
+    // Neighbouring runs of one QI are one piece (the sweep may leave several).
     std::vector<QiPiece> clean;
     for (const QiPiece& p : pieces) {
-      if (!clean.empty() && (p.t1 - p.t0 < minT || clean.back().qi == p.qi)) { clean.back().t1 = p.t1; continue; }
-      if (!clean.empty() && clean.back().t1 - clean.back().t0 < minT) { clean.back().qi = p.qi; clean.back().t1 = p.t1; continue; }
+      if (!(p.t1 > p.t0)) continue;
+      if (!clean.empty() && (p.t1 - p.t0 < kTinyRun || clean.back().qi == p.qi)) { clean.back().t1 = p.t1; continue; }
+      if (!clean.empty() && clean.back().t1 - clean.back().t0 < kTinyRun) { clean.back().t1 = p.t1; clean.back().qi = p.qi; continue; }
       clean.push_back(p);
     }
     pieces.swap(clean);

@@ -135,6 +135,8 @@ class ViewMesh {
     return false;
   }
   bool InsideDisplaced(int32_t t, double px, double py) const;
+  /// The point a + t (b - a) of the displaced line a-b inside the projection of triangle tr (the tie rule).
+  bool InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double t) const;
   int64_t EdgeKeyIndex(int32_t u, int32_t v) const;
 
   ViewFrame frame_;
