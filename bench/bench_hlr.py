@@ -65,6 +65,22 @@ def occt_poly(Part, turned):
     return h.vCompound()
 
 
+def wrong_share(p, ref):
+    """Share of the drawn (projected) length of result p whose QI differs from result ref's on the same
+    edge at the piece midpoint."""
+    by_edge = {}
+    for e, t, q in zip(ref["edge"], ref["t"], ref["qi"]):
+        by_edge.setdefault(int(e), []).append((float(t[0]), float(t[1]), int(q)))
+    L = np.linalg.norm(p["xy"][:, 2:] - p["xy"][:, :2], axis=1)
+    bad = 0.0
+    for k, (e, t, q) in enumerate(zip(p["edge"], p["t"], p["qi"])):
+        tm = 0.5 * (t[0] + t[1])
+        want = next((r for t0, t1, r in by_edge.get(int(e), []) if t0 <= tm <= t1), None)
+        if want != int(q):
+            bad += L[k]
+    return float(bad / max(L.sum(), 1e-300))
+
+
 def bench_models(names, repeats):
     from AppelWorkbench.app.extract import ShapeItem, Tessellation, extract_shapes
     from AppelWorkbench.app.freecad_env import load_freecad
@@ -85,8 +101,10 @@ def bench_models(names, repeats):
             cam = Camera.orthographic(view, up=up)
             t_ours, p = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True,
                                                                           depth_tolerance=lin), repeats)
-            t_nocheck, _ = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True, check_every=0,
-                                                                             depth_tolerance=lin), repeats)
+            t_nocheck, p0 = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True, check_every=0,
+                                                                              depth_tolerance=lin), repeats)
+            t_all, p1 = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True, check_every=1,
+                                                                          depth_tolerance=lin), repeats)
             t_exact, _ = median_time(lambda: TechDraw.projectEx(shape, FreeCAD.Vector(*view)), repeats)
             turned, t_tess = view_aligned(FreeCAD, shape, cam, lin)
             try:
@@ -97,15 +115,23 @@ def bench_models(names, repeats):
             row = {"model": name, "view": list(view), "triangles": int(len(scene.triangles)),
                    "material_lines": int(p["stats"]["lines"]), "pieces": int(p["stats"]["pieces"]),
                    "contours": int(p["stats"]["contours"]), "disagreements_reseeded": int(p["stats"]["disagreements"]),
-                   "ours_qi_s": t_ours, "ours_qi_without_recheck_s": t_nocheck,
+                   "check_every_default": visibility.CHECK_EVERY,
+                   "stats_default": {k: int(v) for k, v in p["stats"].items()},
+                   "stats_check_all": {k: int(v) for k, v in p1["stats"].items()},
+                   "stats_no_check": {k: int(v) for k, v in p0["stats"].items()},
+                   # Share of the drawn length whose QI differs from the every-piece-checked result.
+                   "wrong_length_share_default": wrong_share(p, p1), "wrong_length_share_no_check": wrong_share(p0, p1),
+                   "ours_qi_s": t_ours, "ours_qi_without_recheck_s": t_nocheck, "ours_qi_check_all_s": t_all,
                    "occt_exact_projectEx_s": t_exact, "occt_polyalgo_s": t_poly,
                    "ours_over_exact": t_ours / t_exact, "ours_over_polyalgo": t_ours / t_poly,
                    "tessellation_ours_extract_s": t_extract, "tessellation_occt_tessellate_s": t_tess,
                    "occt_polyalgo_visible_length": poly_len}
             rows.append(row)
-            print(f"{name:34s} {str(view):18s} tris {row['triangles']:6d} ours {t_ours:7.4f}s (no recheck {t_nocheck:.4f}s) "
-                  f"exact {t_exact:7.3f}s poly {t_poly:7.3f}s  ours/exact {row['ours_over_exact']:.4f} "
-                  f"ours/poly {row['ours_over_polyalgo']:.4f}  reseeded {row['disagreements_reseeded']}", flush=True)
+            print(f"{name:34s} {str(view):18s} tris {row['triangles']:6d} ours {t_ours:7.4f}s (no recheck {t_nocheck:.4f}s, "
+                  f"check all {t_all:.4f}s) exact {t_exact:7.3f}s poly {t_poly:7.3f}s  ours/exact {row['ours_over_exact']:.4f} "
+                  f"ours/poly {row['ours_over_polyalgo']:.4f}  stats {row['stats_default']} "
+                  f"wrong share default {row['wrong_length_share_default']:.2e} no check {row['wrong_length_share_no_check']:.2e}",
+                  flush=True)
     return rows
 
 

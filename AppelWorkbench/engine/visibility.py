@@ -18,6 +18,9 @@ from .errors import InputError, InternalError
 from .scene import EDGE_BOUNDARY, EDGE_SHARP, EDGE_SMOOTH, EDGE_TANGENT, Camera, Scene
 
 # Line modes for the core: 0 never, 1 always, 2 only where it is a contour line.
+# Re-check every k-th piece by a direct ray count (Appel's propagation is seeded once per network of
+# lines; the sample catches an error that travelled). 1 = every piece (the tests), 0 = none.
+CHECK_EVERY = 16
 MODE_NEVER, MODE_ALWAYS, MODE_CONTOUR = 0, 1, 2
 
 _STATUS_MESSAGES = {
@@ -73,11 +76,12 @@ def smooth_contour_edges(scene: Scene, camera: Camera, tangent=False):
     return ids[s0 != s1]
 
 
-def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=1, modes=None, depth_tolerance=None):
+def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=None, modes=None, depth_tolerance=None):
     """QI pieces of the drawn material lines: dict of edge (M,), t (M,2) along the projected edge,
     qi (M,), xy (M,4) picture-frame segments, edge_is_contour (E,), stats.
 
-    check_every: re-check every k-th piece by a direct ray count (1 = all; cheap), 0 = never.
+    check_every: re-check every k-th piece by a direct ray count (None = CHECK_EVERY, 1 = all, 0 = never);
+    a disagreement sweeps that line, re-seeds its far vertex and checks the rest of its network fully.
     depth_tolerance: how much nearer a surface must be to hide (model mm); None = 1e-7 x the diagonal.
     Give the tessellation's deflection for assemblies whose parts touch on curved faces."""
     if scene.n_edges == 0 or len(scene.triangles) == 0:
@@ -88,7 +92,7 @@ def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=
     modes = line_modes(scene, tangent) if modes is None else np.ascontiguousarray(modes, dtype=np.uint8)
     edge, t, qi, xy, contour, stats, status = core("hidden_lines").hidden_lines(
         *mesh_arrays(scene), i32(scene.edges, 2), np.ascontiguousarray(scene.edge_face_start, dtype=np.int64),
-        i32(scene.edge_faces), modes, frame, dist, int(check_every),
+        i32(scene.edge_faces), modes, frame, dist, int(CHECK_EVERY if check_every is None else check_every),
         _tol(default_depth_tolerance(scene, depth_tolerance)))
     raise_for_status(status)
     return {"edge": edge, "t": t, "qi": qi, "xy": xy, "edge_is_contour": contour.astype(bool), "stats": stats}
@@ -168,13 +172,13 @@ def screen_points(camera: Camera, points):
     return xyz, ok.astype(bool)
 
 
-def visible_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=1, depth_tolerance=None):
+def visible_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=None, depth_tolerance=None):
     """dict layer -> (M,4) picture-frame segments: LAYER_OUTLINE (QI 0), and with hidden also
     LAYER_HIDDEN (QI 1) and LAYER_HIDDEN_DEEP (QI >= 2). The contract other methods use."""
     return layered_lines(scene, camera, hidden, tangent, check_every, depth_tolerance)[0]
 
 
-def layered_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=1, depth_tolerance=None):
+def layered_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=None, depth_tolerance=None):
     """(dict layer -> (M,4) segments, dict layer -> attrs {edge, qi}, core stats).
     Collinear overlapping runs of one layer are drawn once (covered_once)."""
     p = hidden_line_pieces(scene, camera, tangent=tangent, check_every=check_every, depth_tolerance=depth_tolerance)

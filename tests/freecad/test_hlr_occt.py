@@ -57,7 +57,7 @@ def test_visible_lines_agree_with_opencascade(model, view, up):
 def test_every_piece_qi_equals_a_direct_ray_count_at_its_midpoint(model, view, up):
     name, shape, scene, deflection = model
     cam = Camera.orthographic(view, up=up)
-    p = visibility.hidden_line_pieces(scene, cam, tangent=True, depth_tolerance=deflection)
+    p = visibility.hidden_line_pieces(scene, cam, tangent=True, depth_tolerance=deflection, check_every=1)
     S = screen(scene, cam)
     e = scene.edges[p["edge"]]
     mid = S[e[:, 0]] + p["t"].mean(axis=1)[:, None] * (S[e[:, 1]] - S[e[:, 0]])

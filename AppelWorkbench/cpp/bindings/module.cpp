@@ -187,6 +187,7 @@ nb::dict QiStatsDict(const appel::QiStats& s) {
   d["contours"] = s.contours; d["hiding_triangles"] = s.hidingTriangles; d["lines"] = s.lines;
   d["crossings"] = s.crossings; d["pieces"] = s.pieces; d["checked"] = s.checked;
   d["disagreements"] = s.disagreements; d["reseeded"] = s.reseeded;
+  d["swept"] = s.swept; d["networks"] = s.networks; d["seeds"] = s.seeds;
   return d;
 }
 

@@ -228,6 +228,48 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   const double diag = nt ? std::sqrt((all.x1 - all.x0) * (all.x1 - all.x0) + (all.y1 - all.y0) * (all.y1 - all.y0) + (zhi - zlo) * (zhi - zlo)) : 0.0;
   sceneSize_ = diag;
   depthTol_ = depthTolerance >= 0 ? depthTolerance : kDepthTolerance * diag;
+  vertexTol_ = std::min(depthTol_, kVertexDepthTolerance * diag);
+  edgeContour_.assign(edgeKey_.size(), 0);
+  for (const ContourEdge& c : contours_) edgeContour_[EdgeKeyIndex(c.v0, c.v1)] = 1;
+  // Hiding triangles per vertex; vertices at one screen position (unwelded duplicates) grouped.
+  vertTriStart_.assign(nv + 1, 0);
+  for (int32_t t : hidingIds_) for (int k = 0; k < 3; ++k) ++vertTriStart_[tri_[t][k] + 1];
+  for (size_t i = 0; i < nv; ++i) vertTriStart_[i + 1] += vertTriStart_[i];
+  vertTri_.resize(vertTriStart_[nv]);
+  {
+    std::vector<uint32_t> fill(vertTriStart_.begin(), vertTriStart_.end() - 1);
+    for (int32_t t : hidingIds_) for (int k = 0; k < 3; ++k) vertTri_[fill[tri_[t][k]]++] = t;
+  }
+  groupVerts_.resize(nv);
+  for (size_t i = 0; i < nv; ++i) groupVerts_[i] = static_cast<int32_t>(i);
+  std::sort(groupVerts_.begin(), groupVerts_.end(), [&](int32_t p, int32_t q) {
+    const Point3 &u = sv_[p], &w = sv_[q];
+    if (u.x != w.x) return u.x < w.x;
+    if (u.y != w.y) return u.y < w.y;
+    if (u.z != w.z) return u.z < w.z;
+    return p < q;
+  });
+  posGroup_.assign(nv, 0);
+  groupStart_.clear();
+  for (size_t i = 0; i < nv; ++i) {
+    const Point3 &u = sv_[groupVerts_[i]];
+    if (i == 0 || !(u.x == sv_[groupVerts_[i - 1]].x && u.y == sv_[groupVerts_[i - 1]].y && u.z == sv_[groupVerts_[i - 1]].z))
+      groupStart_.push_back(static_cast<uint32_t>(i));
+    posGroup_[groupVerts_[i]] = static_cast<int32_t>(groupStart_.size() - 1);
+  }
+  groupStart_.push_back(static_cast<uint32_t>(nv));
+  nearMark_.assign(nt, 0);
+  nearEpoch_ = 0;
+  {
+    std::vector<Box3> boxes;
+    boxes.reserve(hidingIds_.size());
+    for (int32_t t : hidingIds_) {
+      Box3 b;
+      for (int k = 0; k < 3; ++k) b.Add(sv_[tri_[t][k]].x, sv_[tri_[t][k]].y, sv_[tri_[t][k]].z);
+      boxes.push_back(b);
+    }
+    hidingGrid3_.Build(boxes, 2.0);
+  }
   return Status::Ok;
 }
 
@@ -308,7 +350,7 @@ int ViewMesh::CountHidingOnLine(const Point3& a, const Point3& b, double t, cons
     if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
     if (Excluded(triFace_[tr], exclude, nExclude)) return;
     if (!InsideOnLine(tr, a, b, t)) return;
-    if (PlaneDepth(tr, p.x, p.y) - p.z > depthTol_) ++count;
+    if (PlaneDepth(tr, p.x, p.y) - p.z > TolFor(tr, a, b)) ++count;
   });
   return count;
 }
@@ -359,23 +401,159 @@ bool ViewMesh::ClipToTriangle(int32_t t, const Point3& a, const Point3& b, doubl
   return true;
 }
 
+bool ViewMesh::HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const {
+  double l = 0, h = 1;
+  if (!ClipToTriangle(t, a, b, &l, &h)) return false;
+  const double tol = TolFor(t, a, b);
+  auto diff = [&](double s) {
+    const Point3 p = a + (b - a) * s;
+    return PlaneDepth(t, p.x, p.y) - p.z - tol;
+  };
+  const double d0 = diff(l), d1 = diff(h);
+  if (d0 <= 0 && d1 <= 0) return false;
+  if (d0 > 0 && d1 <= 0) h = l + (h - l) * d0 / (d0 - d1);
+  else if (d0 <= 0 && d1 > 0) l = l + (h - l) * (-d0) / (d1 - d0);
+  if (!(l < h)) return false;
+  *lo = l; *hi = h;
+  return true;
+}
+
+void ViewMesh::MarkNear(int32_t va, int32_t vb) {
+  if (++nearEpoch_ == 0) { std::fill(nearMark_.begin(), nearMark_.end(), 0); nearEpoch_ = 1; }
+  near_.clear();
+  for (int32_t v : {va, vb}) {
+    if (v < 0) continue;
+    const int32_t g = posGroup_[v];
+    for (uint32_t i = groupStart_[g]; i < groupStart_[g + 1]; ++i) {
+      const int32_t w = groupVerts_[i];
+      for (uint32_t k = vertTriStart_[w]; k < vertTriStart_[w + 1]; ++k) {
+        const int32_t t = vertTri_[k];
+        if (nearMark_[t] != nearEpoch_) { nearMark_[t] = nearEpoch_; near_.push_back(t); }
+      }
+    }
+  }
+}
+
+bool ViewMesh::ToleranceEvent(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude) {
+  // A hiding triangle (not near, not carrying the line) whose depth relative to the line crosses the
+  // tolerance inside its projection lies within the tolerance of the line in screen space: the 3D
+  // grid over the hiding triangles finds the candidates, the depth interval decides.
+  const Vector3 d = b - a;
+  const double len = Length(d), cs = hidingGrid3_.CellSize();
+  const int n = std::max(1, std::min(4096, static_cast<int>(std::ceil(len / std::max(cs, 1e-300)))));
+  bool event = false;
+  hidingGrid3_.Begin();
+  for (int i = 0; i < n && !event; ++i) {
+    const Point3 p = a + d * (static_cast<double>(i) / n), q = a + d * (static_cast<double>(i + 1) / n);
+    Box3 box;
+    box.Add(p.x, p.y, p.z); box.Add(q.x, q.y, q.z);
+    box.Inflate(depthTol_ * 1.0001 + 1e-12 * sceneSize_);
+    hidingGrid3_.Visit(box, [&](uint32_t k) {
+      if (event) return;
+      const int32_t t = hidingIds_[k];
+      if (IsNear(t) || Excluded(triFace_[t], exclude, nExclude)) return;
+      double lo = 0, hi = 1;
+      if (!ClipToTriangle(t, a, b, &lo, &hi)) return;
+      const Point3 pl = a + d * lo, ph = a + d * hi;
+      const double d0 = PlaneDepth(t, pl.x, pl.y) - pl.z - depthTol_, d1 = PlaneDepth(t, ph.x, ph.y) - ph.z - depthTol_;
+      if ((d0 > 0) != (d1 > 0)) event = true;
+    });
+  }
+  return event;
+}
+
+bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExclude, std::vector<QiPiece>* pieces,
+                        int* endRel, QiStats* stats) {
+  pieces->clear();
+  const Point3 &a = sv_[va], &b = sv_[vb];
+  MarkNear(va, vb);
+  if (ToleranceEvent(a, b, exclude, nExclude)) return false;
+  std::vector<Event> events;
+  // Contour lines the line passes behind (Appel 1967), near triangles left to the clip below.
+  Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
+  auto crossing = [&](int32_t u, int32_t w, const int32_t* tris, uint32_t n, const int8_t* sides) {
+    const Point3 &c0 = sv_[u], &c1 = sv_[w];
+    const int oa = OrientDisplacedPoint(c0, c1, a.x, a.y), ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
+    if (oa == ob) return;
+    if (OrientDisplacedLine(a, b, c0) == OrientDisplacedLine(a, b, c1)) return;
+    const double t = CrossT(c0, c1, a, b);
+    const Point3 pc = a + (b - a) * t;
+    int weight = 0;
+    for (uint32_t k = 0; k < n; ++k) {
+      const int32_t tr = tris[k];
+      if (!hiding_[tr] || IsNear(tr) || Excluded(triFace_[tr], exclude, nExclude)) continue;
+      if (!(PlaneDepth(tr, pc.x, pc.y) - pc.z > depthTol_)) continue;
+      int side;
+      if (sides) side = sides[k];
+      else {
+        int32_t x = tri_[tr][0];
+        for (int j = 0; j < 3; ++j) if (tri_[tr][j] != u && tri_[tr][j] != w) x = tri_[tr][j];
+        side = Orient2d(c0.x, c0.y, c1.x, c1.y, sv_[x].x, sv_[x].y);
+      }
+      weight += side;
+    }
+    if (weight != 0) events.push_back({t, -oa * weight});
+  };
+  contourGrid_.Query(q, [&](uint32_t ci) {
+    const ContourEdge& c = contours_[ci];
+    if (c.v0 == va || c.v1 == va || c.v0 == vb || c.v1 == vb) return;  // all its triangles are near
+    const Point3 &c0 = sv_[c.v0], &c1 = sv_[c.v1];
+    if (std::max(c0.x, c1.x) < q.x0 || std::min(c0.x, c1.x) > q.x1 || std::max(c0.y, c1.y) < q.y0 || std::min(c0.y, c1.y) > q.y1) return;
+    crossing(c.v0, c.v1, contourTri_.data() + c.triBegin, c.triEnd - c.triBegin, contourSide_.data() + c.triBegin);
+  });
+  // Edges of near triangles that are not contours: where a near triangle meets a far one, the far
+  // one's count changes there although the edge's hiding triangles cancel.
+  nearEdges_.clear();
+  for (int32_t t : near_) {
+    for (int j = 0; j < 3; ++j) {
+      const int32_t u = std::min(tri_[t][j], tri_[t][(j + 1) % 3]), w = std::max(tri_[t][j], tri_[t][(j + 1) % 3]);
+      if (u == va || u == vb || w == va || w == vb) continue;
+      const int64_t e = EdgeKeyIndex(u, w);
+      if (e < 0 || edgeContour_[e]) continue;
+      if (std::find(nearEdges_.begin(), nearEdges_.end(), e) != nearEdges_.end()) continue;
+      nearEdges_.push_back(e);
+      crossing(u, w, edgeTri_.data() + edgeTriStart_[e], edgeTriStart_[e + 1] - edgeTriStart_[e], nullptr);
+    }
+  }
+  if (stats) stats->crossings += events.size();
+  // Near triangles: clipped exactly against the line (their depth meets the line's at an end).
+  int rel0 = 0, rel1 = 0;
+  for (int32_t t : near_) {
+    if (Excluded(triFace_[t], exclude, nExclude)) continue;
+    if (InsideDisplaced(t, a.x, a.y) && PlaneDepth(t, a.x, a.y) - a.z > depthTol_) --rel0;
+    if (InsideDisplaced(t, b.x, b.y) && PlaneDepth(t, b.x, b.y) - b.z > depthTol_) ++rel1;
+    double lo, hi;
+    if (!HidingInterval(t, a, b, &lo, &hi)) continue;
+    events.push_back({lo, +1});
+    events.push_back({hi, -1});
+  }
+  std::sort(events.begin(), events.end(), [](const Event& x, const Event& y) { return x.t < y.t; });
+  double t0 = 0;
+  int rel = rel0;
+  for (const Event& e : events) {
+    if (e.t > t0) {
+      if (!pieces->empty() && pieces->back().qi == rel) pieces->back().t1 = e.t;
+      else pieces->push_back({t0, e.t, rel});
+      t0 = e.t;
+    }
+    rel += e.delta;
+  }
+  if (t0 < 1.0) {
+    if (!pieces->empty() && pieces->back().qi == rel) pieces->back().t1 = 1.0;
+    else pieces->push_back({t0, 1.0, rel});
+  }
+  *endRel = rel + rel1;
+  return true;
+}
+
 std::vector<QiPiece> ViewMesh::Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude) {
   std::vector<Event> events;
   Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
   hidingGrid_.Query(q, [&](uint32_t k) {
     const int32_t t = hidingIds_[k];
     if (!triBox_[t].Overlaps(q) || Excluded(triFace_[t], exclude, nExclude)) return;
-    double lo = 0, hi = 1;
-    if (!ClipToTriangle(t, a, b, &lo, &hi)) return;
-    auto diff = [&](double s) {
-      const Point3 p = a + (b - a) * s;
-      return PlaneDepth(t, p.x, p.y) - p.z - depthTol_;
-    };
-    const double d0 = diff(lo), d1 = diff(hi);
-    if (d0 <= 0 && d1 <= 0) return;
-    if (d0 > 0 && d1 <= 0) hi = lo + (hi - lo) * d0 / (d0 - d1);
-    else if (d0 <= 0 && d1 > 0) lo = lo + (hi - lo) * (-d0) / (d1 - d0);
-    if (!(lo < hi)) return;
+    double lo, hi;
+    if (!HidingInterval(t, a, b, &lo, &hi)) return;
     events.push_back({lo, +1});
     events.push_back({hi, -1});
   });
@@ -460,6 +638,24 @@ std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int3
   return pieces;
 }
 
+namespace {
+
+/// Runs shorter than kTinyRun of the line are below what its parameter resolves (crossings a few ulps
+/// apart at a vertex): the neighbour before takes them (the first run's successor, at t = 0).
+/// Neighbouring runs of one QI become one piece (the sweep may leave several).
+void CleanRuns(std::vector<QiPiece>* pieces) {
+  std::vector<QiPiece> clean;
+  for (const QiPiece& p : *pieces) {
+    if (!(p.t1 > p.t0)) continue;
+    if (!clean.empty() && (p.t1 - p.t0 < kTinyRun || clean.back().qi == p.qi)) { clean.back().t1 = p.t1; continue; }
+    if (!clean.empty() && clean.back().t1 - clean.back().t0 < kTinyRun) { clean.back().t1 = p.t1; clean.back().qi = p.qi; continue; }
+    clean.push_back(p);
+  }
+  pieces->swap(clean);
+}
+
+}  // namespace
+
 HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& lines, const ViewFrame& frame,
                                     int checkEvery, double depthTolerance) {
   HiddenLineResult r;
@@ -470,10 +666,13 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
   for (int32_t t = 0; t < static_cast<int32_t>(mesh.nTriangles); ++t) r.stats.hidingTriangles += vm.TriHiding(t);
   r.edgeIsContour.assign(lines.nEdges, 0);
   const std::vector<Point3>& sv = vm.screen();
-  uint64_t pieceCounter = 0;
+  const size_t nv = mesh.nVertices;
+  // The drawn material lines (not seen end-on) and, per vertex, the lines that meet there.
+  std::vector<int32_t> drawn;
+  std::vector<uint32_t> adjStart(nv + 1, 0);
   for (size_t e = 0; e < lines.nEdges; ++e) {
     const int32_t u = lines.edges[2 * e], v = lines.edges[2 * e + 1];
-    if (u < 0 || v < 0 || static_cast<size_t>(u) >= mesh.nVertices || static_cast<size_t>(v) >= mesh.nVertices) {
+    if (u < 0 || v < 0 || static_cast<size_t>(u) >= nv || static_cast<size_t>(v) >= nv) {
       r.status = Status::BadIndex;
       return r;
     }
@@ -481,37 +680,94 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
     r.edgeIsContour[e] = contour;
     const uint8_t mode = lines.mode[e];
     if (mode == 0 || (mode == 2 && !contour)) continue;
-    const Point3 &a = sv[u], &b = sv[v];
-    if (a.x == b.x && a.y == b.y) continue;  // seen end-on: nothing to draw
-    const int32_t* ex = lines.edgeFaces + lines.edgeFaceStart[e];
-    const int nex = static_cast<int>(lines.edgeFaceStart[e + 1] - lines.edgeFaceStart[e]);
-    std::vector<QiPiece> pieces = vm.Walk(a, b, ex, nex, u, v, &r.stats);
-    ++r.stats.lines;
-    // Re-check a sample of pieces by a direct ray count; re-seed the line on any disagreement.
-    bool bad = false;
-    for (const QiPiece& p : pieces) {
-      if (checkEvery <= 0 || (pieceCounter++ % checkEvery) != 0) continue;
-      ++r.stats.checked;
-      if (vm.CountHidingOnLine(a, b, 0.5 * (p.t0 + p.t1), ex, nex) != p.qi) bad = true;
+    if (sv[u].x == sv[v].x && sv[u].y == sv[v].y) continue;  // seen end-on: nothing to draw
+    drawn.push_back(static_cast<int32_t>(e));
+    ++adjStart[u + 1];
+    ++adjStart[v + 1];
+  }
+  for (size_t i = 0; i < nv; ++i) adjStart[i + 1] += adjStart[i];
+  std::vector<int32_t> adj(adjStart[nv]);
+  {
+    std::vector<uint32_t> fill(adjStart.begin(), adjStart.end() - 1);
+    for (int32_t e : drawn) { adj[fill[lines.edges[2 * e]]++] = e; adj[fill[lines.edges[2 * e + 1]]++] = e; }
+  }
+  // Appel 1967: the QI of one vertex per connected network of lines by a direct ray count, carried
+  // along the lines and across vertices. A line a surface comes within the depth tolerance of is
+  // swept instead, and its far vertex re-seeded by a count. A sample of pieces (every checkEvery-th;
+  // 1 = all) is re-checked by a direct count; a disagreement sweeps the line, re-seeds its far
+  // vertex and makes the rest of that network checked piece by piece.
+  constexpr int kUnknown = -(1 << 30);
+  std::vector<int> base(nv, kUnknown);
+  std::vector<uint8_t> done(lines.nEdges, 0);
+  std::vector<std::vector<QiPiece>> result(lines.nEdges);
+  std::vector<int32_t> queue;
+  uint64_t pieceCounter = 0;
+  std::vector<QiPiece> pieces;
+  for (int32_t e0 : drawn) {
+    if (done[e0]) continue;
+    const int32_t root = lines.edges[2 * e0];
+    ++r.stats.networks;
+    if (base[root] == kUnknown) { base[root] = vm.CountHiding(sv[root], nullptr, 0); ++r.stats.seeds; }
+    bool dense = false;
+    queue.assign(1, root);
+    for (size_t qi = 0; qi < queue.size(); ++qi) {
+      const int32_t x = queue[qi];
+      for (uint32_t k = adjStart[x]; k < adjStart[x + 1]; ++k) {
+        const int32_t e = adj[k];
+        if (done[e]) continue;
+        done[e] = 1;
+        ++r.stats.lines;
+        const int32_t u = lines.edges[2 * e], v = lines.edges[2 * e + 1];
+        const int32_t y = (u == x) ? v : u;
+        const Point3 &a = sv[x], &b = sv[y];
+        const int32_t* ex = lines.edgeFaces + lines.edgeFaceStart[e];
+        const int nex = static_cast<int>(lines.edgeFaceStart[e + 1] - lines.edgeFaceStart[e]);
+        int endRel = 0;
+        bool reseed = false;
+        if (vm.WalkLine(x, y, ex, nex, &pieces, &endRel, &r.stats)) {
+          for (QiPiece& p : pieces) p.qi += base[x];
+          CleanRuns(&pieces);
+          bool bad = false;
+          for (const QiPiece& p : pieces) {
+            if (!dense && (checkEvery <= 0 || (pieceCounter++ % checkEvery) != 0)) continue;
+            ++r.stats.checked;
+            if (vm.CountHidingOnLine(a, b, 0.5 * (p.t0 + p.t1), ex, nex) != p.qi) { bad = true; break; }
+          }
+          if (bad) {
+            ++r.stats.disagreements;
+            ++r.stats.reseeded;
+            dense = true;
+            reseed = true;
+            pieces = vm.Sweep(a, b, ex, nex);
+            CleanRuns(&pieces);
+          }
+        } else {
+          ++r.stats.swept;
+          reseed = true;
+          pieces = vm.Sweep(a, b, ex, nex);
+          CleanRuns(&pieces);
+        }
+        if (base[y] == kUnknown) {
+          if (reseed) { base[y] = vm.CountHiding(b, nullptr, 0); ++r.stats.seeds; }
+          else base[y] = base[x] + endRel;
+          queue.push_back(y);
+        } else if (!reseed && base[y] != base[x] + endRel) {
+          // A cycle of the network closes with another QI: an error travelled; count it.
+          ++r.stats.disagreements;
+          dense = true;
+        }
+        if (x != u) {  // pieces run from x to y; store them along the edge u -> v
+          std::reverse(pieces.begin(), pieces.end());
+          for (QiPiece& p : pieces) { const double t0 = 1.0 - p.t1, t1 = 1.0 - p.t0; p.t0 = t0; p.t1 = t1; }
+        }
+        result[e] = pieces;
+      }
     }
-    if (bad) {
-      ++r.stats.disagreements;
-      ++r.stats.reseeded;
-      pieces = vm.Sweep(a, b, ex, nex);
-    }
-    // Runs shorter than 1e-9 of the line are below what its parameter resolves (crossings a few ulps
-    // apart at a vertex): the neighbour before takes them (the first run's successor, at t = 0).
-    // Neighbouring runs of one QI are one piece (the sweep may leave several).
-    std::vector<QiPiece> clean;
-    for (const QiPiece& p : pieces) {
-      if (!(p.t1 > p.t0)) continue;
-      if (!clean.empty() && (p.t1 - p.t0 < kTinyRun || clean.back().qi == p.qi)) { clean.back().t1 = p.t1; continue; }
-      if (!clean.empty() && clean.back().t1 - clean.back().t0 < kTinyRun) { clean.back().t1 = p.t1; clean.back().qi = p.qi; continue; }
-      clean.push_back(p);
-    }
-    pieces.swap(clean);
-    for (const QiPiece& p : pieces) {
-      r.pieceEdge.push_back(static_cast<int32_t>(e));
+  }
+  for (int32_t e : drawn) {
+    const Point3 &a = sv[lines.edges[2 * e]], &b = sv[lines.edges[2 * e + 1]];
+    for (const QiPiece& p : result[e]) {
+      r.pieceEdge.push_back(e);
       r.pieceT.push_back(p.t0);
       r.pieceT.push_back(p.t1);
       r.pieceQi.push_back(p.qi);

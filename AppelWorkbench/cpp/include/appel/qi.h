@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "appel/grid2d.h"
+#include "appel/grid3d.h"
 #include "appel/status.h"
 #include "appel/vecmath.h"
 
@@ -27,6 +28,11 @@ namespace appel {
 
 /// Depth tolerance relative to the scene diagonal (OpenCASCADE's Precision::Confusion on a 1 m part).
 constexpr double kDepthTolerance = 1e-7;
+
+/// Depth tolerance, relative to the scene diagonal, for a triangle that has a vertex at an end of the
+/// walked line: it meets the line there in space (the same surface network, not a touching part), so
+/// it hides the line wherever it is nearer the eye at all (beyond rounding), with no tolerance zone.
+constexpr double kVertexDepthTolerance = 1e-12;
 
 /// A viewpoint: picture frame (origin, x, y, z toward the eye) and eye distance (0 = orthographic).
 struct ViewFrame {
@@ -70,6 +76,9 @@ struct QiPiece {
 struct QiStats {
   uint64_t contours = 0, hidingTriangles = 0, lines = 0, crossings = 0, pieces = 0;
   uint64_t checked = 0, disagreements = 0, reseeded = 0;
+  uint64_t swept = 0;     // lines a surface comes within the depth tolerance of: decided by the sweep
+  uint64_t networks = 0;  // connected networks of walked lines (one seed count each)
+  uint64_t seeds = 0;     // direct ray counts that seeded a walk (a network, or a vertex re-seeded)
 };
 
 /// The scene as seen from one viewpoint: screen vertices, hiding triangles, contour lines and the
@@ -84,6 +93,18 @@ class ViewMesh {
   /// left to the seed count. The seed is a direct ray count on the longest piece.
   std::vector<QiPiece> Walk(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude,
                             int32_t va, int32_t vb, QiStats* stats);
+
+  /// Appel's walk along the scene edge va -> vb. The hiding triangles at either end vertex (the
+  /// "near" ones: their depth equals the line's there) are clipped exactly against the line, as the
+  /// sweep does; every other hiding triangle changes the count only where the line crosses an edge of
+  /// it whose hiding triangles do not cancel (a contour, or an edge shared with a near triangle).
+  /// Pieces carry QI relative to the count at the displaced start vertex a' (CountHiding(a)):
+  /// QI = CountHiding(a) + qi; *endRel is CountHiding(b) - CountHiding(a) by propagation.
+  /// Returns false, with no pieces, when a hiding triangle comes within the depth tolerance of the
+  /// line inside its projection (touching or piercing parts): contours cannot see that, the caller
+  /// sweeps the line.
+  bool WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExclude, std::vector<QiPiece>* pieces,
+                int* endRel, QiStats* stats);
 
   /// QI along a-b by a sweep over every hiding triangle its projection meets (no propagation): each
   /// triangle hides the parameter interval where the line is inside its projection and behind it, so
@@ -138,6 +159,20 @@ class ViewMesh {
   /// The point a + t (b - a) of the displaced line a-b inside the projection of triangle tr (the tie rule).
   bool InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double t) const;
   int64_t EdgeKeyIndex(int32_t u, int32_t v) const;
+  void MarkNear(int32_t va, int32_t vb);
+  bool IsNear(int32_t t) const { return nearMark_[t] == nearEpoch_; }
+  /// The depth tolerance for triangle t against the line a-b: vertexTol_ if a vertex of t is at a or b.
+  double TolFor(int32_t t, const Point3& a, const Point3& b) const {
+    for (int k = 0; k < 3; ++k) {
+      const Point3& v = sv_[tri_[t][k]];
+      if ((v.x == a.x && v.y == a.y && v.z == a.z) || (v.x == b.x && v.y == b.y && v.z == b.z)) return vertexTol_;
+    }
+    return depthTol_;
+  }
+  bool ToleranceEvent(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude);
+  /// Depth interval of triangle t hiding the line a-b: [lo, hi] within the clip, where it is nearer
+  /// the eye than the line by more than the depth tolerance; false if empty.
+  bool HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const;
 
   ViewFrame frame_;
   std::vector<Point3> sv_;
@@ -154,7 +189,16 @@ class ViewMesh {
   std::vector<uint64_t> edgeKey_;
   std::vector<uint32_t> edgeTriStart_;
   std::vector<int32_t> edgeTri_;
-  double depthTol_ = 0, sceneSize_ = 0;
+  std::vector<uint8_t> edgeContour_;
+  // Hiding triangles at each vertex, and vertices grouped by equal screen position (duplicates).
+  std::vector<uint32_t> vertTriStart_, groupStart_;
+  std::vector<int32_t> vertTri_, posGroup_, groupVerts_;
+  std::vector<uint32_t> nearMark_;
+  uint32_t nearEpoch_ = 0;
+  std::vector<int32_t> near_;
+  std::vector<int64_t> nearEdges_;
+  Grid3D hidingGrid3_;
+  double depthTol_ = 0, vertexTol_ = 0, sceneSize_ = 0;
 };
 
 /// Material lines to walk: scene edges (vertex pairs), the faces each lies on, and a mode per edge
