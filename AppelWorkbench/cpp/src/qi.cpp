@@ -258,6 +258,14 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     posGroup_[groupVerts_[i]] = static_cast<int32_t>(groupStart_.size() - 1);
   }
   groupStart_.push_back(static_cast<uint32_t>(nv));
+  faceTriStart_.assign(mesh.nFaces + 1, 0);
+  for (int32_t t : hidingIds_) ++faceTriStart_[triFace_[t] + 1];
+  for (size_t f = 0; f < mesh.nFaces; ++f) faceTriStart_[f + 1] += faceTriStart_[f];
+  faceTri_.resize(faceTriStart_[mesh.nFaces]);
+  {
+    std::vector<uint32_t> fill(faceTriStart_.begin(), faceTriStart_.end() - 1);
+    for (int32_t t : hidingIds_) faceTri_[fill[triFace_[t]]++] = t;
+  }
   nearMark_.assign(nt, 0);
   nearEpoch_ = 0;
   {
@@ -383,9 +391,18 @@ int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclu
 }
 
 bool ViewMesh::ClipToTriangle(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const {
+  double zlo, zhi;
+  return ClipWithDepth(t, a, b, lo, hi, &zlo, &zhi);
+}
+
+bool ViewMesh::ClipWithDepth(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi, double* zlo,
+                             double* zhi, bool keepSliver) const {
   // The same rule as InsideOnLine: exact sides of the displaced ends, the crossing parameter CrossT.
+  // The triangle's depth at a clip end is interpolated along the edge that made it (well conditioned
+  // even for a sliver seen almost edge-on, where the plane's depth is not).
   const std::array<int32_t, 3>& v = tri_[t];
   double l = *lo, h = *hi;
+  int el = -1, eh = -1;
   for (int k = 0; k < 3; ++k) {
     const int32_t u = v[k], w = v[(k + 1) % 3];
     const bool flip = u > w;
@@ -394,22 +411,31 @@ bool ViewMesh::ClipToTriangle(int32_t t, const Point3& a, const Point3& b, doubl
     if (flip) { oa = -oa; ob = -ob; }
     if (oa == ob) { if (oa <= 0) return false; continue; }
     const double r = CrossT(c0, c1, a, b);
-    if (oa > 0) h = std::min(h, r); else l = std::max(l, r);  // inside for t < r, or for t > r
-    if (!(l < h)) return false;
+    if (oa > 0) { if (r < h) { h = r; eh = k; } } else if (r > l) { l = r; el = k; }
   }
+  // A sliver seen almost edge-on may be crossed over a parameter interval below the resolution of t;
+  // keepSliver reports it (lo = hi) with its depths on both crossed edges.
+  if (!(l < h) && !(keepSliver && l - h <= 1e-12)) return false;
+  if (!(l < h)) h = l;
+  auto depthAt = [&](int k, double s) {
+    const Point3 p = a + (b - a) * s;
+    if (k < 0) return PlaneDepth(t, p.x, p.y);
+    const int32_t u = std::min(v[k], v[(k + 1) % 3]), w = std::max(v[k], v[(k + 1) % 3]);
+    const Point3 &c0 = sv_[u], &c1 = sv_[w];
+    const double sc = CrossT(a, b, c0, c1);  // where along the edge the line meets it
+    return c0.z + sc * (c1.z - c0.z);
+  };
   *lo = l; *hi = h;
+  *zlo = depthAt(el, l);
+  *zhi = depthAt(eh, h);
   return true;
 }
 
 bool ViewMesh::HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const {
-  double l = 0, h = 1;
-  if (!ClipToTriangle(t, a, b, &l, &h)) return false;
+  double l = 0, h = 1, z0, z1;
+  if (!ClipWithDepth(t, a, b, &l, &h, &z0, &z1)) return false;
   const double tol = TolFor(t, a, b);
-  auto diff = [&](double s) {
-    const Point3 p = a + (b - a) * s;
-    return PlaneDepth(t, p.x, p.y) - p.z - tol;
-  };
-  const double d0 = diff(l), d1 = diff(h);
+  const double d0 = z0 - (a.z + l * (b.z - a.z)) - tol, d1 = z1 - (a.z + h * (b.z - a.z)) - tol;
   if (d0 <= 0 && d1 <= 0) return false;
   if (d0 > 0 && d1 <= 0) h = l + (h - l) * d0 / (d0 - d1);
   else if (d0 <= 0 && d1 > 0) l = l + (h - l) * (-d0) / (d1 - d0);
@@ -418,9 +444,19 @@ bool ViewMesh::HidingInterval(int32_t t, const Point3& a, const Point3& b, doubl
   return true;
 }
 
-void ViewMesh::MarkNear(int32_t va, int32_t vb) {
+void ViewMesh::MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExclude) {
   if (++nearEpoch_ == 0) { std::fill(nearMark_.begin(), nearMark_.end(), 0); nearEpoch_ = 1; }
   near_.clear();
+  // The line's own faces: never counted for it, so where they meet another hiding face the count
+  // changes although the edge is no contour (a wall seen edge-on, split into slivers by rounding).
+  for (int i = 0; i < nExclude; ++i) {
+    const int32_t f = exclude[i];
+    if (f < 0 || static_cast<size_t>(f) + 1 >= faceTriStart_.size()) continue;
+    for (uint32_t k = faceTriStart_[f]; k < faceTriStart_[f + 1]; ++k) {
+      const int32_t t = faceTri_[k];
+      if (nearMark_[t] != nearEpoch_) { nearMark_[t] = nearEpoch_; near_.push_back(t); }
+    }
+  }
   for (int32_t v : {va, vb}) {
     if (v < 0) continue;
     const int32_t g = posGroup_[v];
@@ -452,10 +488,9 @@ bool ViewMesh::ToleranceEvent(const Point3& a, const Point3& b, const int32_t* e
       if (event) return;
       const int32_t t = hidingIds_[k];
       if (IsNear(t) || Excluded(triFace_[t], exclude, nExclude)) return;
-      double lo = 0, hi = 1;
-      if (!ClipToTriangle(t, a, b, &lo, &hi)) return;
-      const Point3 pl = a + d * lo, ph = a + d * hi;
-      const double d0 = PlaneDepth(t, pl.x, pl.y) - pl.z - depthTol_, d1 = PlaneDepth(t, ph.x, ph.y) - ph.z - depthTol_;
+      double lo = 0, hi = 1, z0, z1;
+      if (!ClipWithDepth(t, a, b, &lo, &hi, &z0, &z1, true)) return;
+      const double d0 = z0 - (a.z + lo * d.z) - depthTol_, d1 = z1 - (a.z + hi * d.z) - depthTol_;
       if ((d0 > 0) != (d1 > 0)) event = true;
     });
   }
@@ -466,7 +501,7 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
                         int* endRel, QiStats* stats) {
   pieces->clear();
   const Point3 &a = sv_[va], &b = sv_[vb];
-  MarkNear(va, vb);
+  MarkNear(va, vb, exclude, nExclude);
   if (ToleranceEvent(a, b, exclude, nExclude)) return false;
   std::vector<Event> events;
   // Contour lines the line passes behind (Appel 1967), near triangles left to the clip below.
@@ -477,12 +512,14 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
     if (oa == ob) return;
     if (OrientDisplacedLine(a, b, c0) == OrientDisplacedLine(a, b, c1)) return;
     const double t = CrossT(c0, c1, a, b);
-    const Point3 pc = a + (b - a) * t;
+    // Depth at the crossing along the crossed edge (every triangle on it has that depth there).
+    const double sc = CrossT(a, b, c0, c1);
+    const double dz = c0.z + sc * (c1.z - c0.z) - (a.z + t * (b.z - a.z));
+    if (!(dz > depthTol_)) return;
     int weight = 0;
     for (uint32_t k = 0; k < n; ++k) {
       const int32_t tr = tris[k];
       if (!hiding_[tr] || IsNear(tr) || Excluded(triFace_[tr], exclude, nExclude)) continue;
-      if (!(PlaneDepth(tr, pc.x, pc.y) - pc.z > depthTol_)) continue;
       int side;
       if (sides) side = sides[k];
       else {
@@ -510,6 +547,12 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
       if (u == va || u == vb || w == va || w == vb) continue;
       const int64_t e = EdgeKeyIndex(u, w);
       if (e < 0 || edgeContour_[e]) continue;
+      bool far = false;  // only an edge with a far hiding triangle on it can change the count
+      for (uint32_t k = edgeTriStart_[e]; k < edgeTriStart_[e + 1] && !far; ++k) {
+        const int32_t tr = edgeTri_[k];
+        far = hiding_[tr] && !IsNear(tr) && !Excluded(triFace_[tr], exclude, nExclude);
+      }
+      if (!far) continue;
       if (std::find(nearEdges_.begin(), nearEdges_.end(), e) != nearEdges_.end()) continue;
       nearEdges_.push_back(e);
       crossing(u, w, edgeTri_.data() + edgeTriStart_[e], edgeTriStart_[e + 1] - edgeTriStart_[e], nullptr);
@@ -519,9 +562,10 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   // Near triangles: clipped exactly against the line (their depth meets the line's at an end).
   int rel0 = 0, rel1 = 0;
   for (int32_t t : near_) {
-    if (Excluded(triFace_[t], exclude, nExclude)) continue;
+    // CountHiding at a vertex counts every hiding triangle; the line's count leaves its own faces out.
     if (InsideDisplaced(t, a.x, a.y) && PlaneDepth(t, a.x, a.y) - a.z > depthTol_) --rel0;
     if (InsideDisplaced(t, b.x, b.y) && PlaneDepth(t, b.x, b.y) - b.z > depthTol_) ++rel1;
+    if (Excluded(triFace_[t], exclude, nExclude)) continue;
     double lo, hi;
     if (!HidingInterval(t, a, b, &lo, &hi)) continue;
     events.push_back({lo, +1});

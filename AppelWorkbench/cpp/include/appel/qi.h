@@ -111,8 +111,12 @@ class ViewMesh {
   /// lines that pierce or touch surfaces (assemblies) come out right. The fallback when a check fails.
   std::vector<QiPiece> Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude);
 
-  /// Parameter interval [lo, hi] of p(t) = a + t (b - a) inside the projection of triangle t (float).
+  /// Parameter interval [lo, hi] of p(t) = a + t (b - a) inside the projection of triangle t (the tie rule).
   bool ClipToTriangle(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const;
+  /// ClipToTriangle, with the triangle's screen depth at both ends of the interval.
+  /// keepSliver: also report an interval shorter than t resolves (lo = hi), for a sliver's depths.
+  bool ClipWithDepth(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi, double* zlo,
+                     double* zhi, bool keepSliver = false) const;
 
   /// Direct ray count at a screen point: hiding triangles strictly in front whose projection contains
   /// the (symbolically displaced) point, faces in `exclude` left out (Appel's seeding count).
@@ -159,7 +163,7 @@ class ViewMesh {
   /// The point a + t (b - a) of the displaced line a-b inside the projection of triangle tr (the tie rule).
   bool InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double t) const;
   int64_t EdgeKeyIndex(int32_t u, int32_t v) const;
-  void MarkNear(int32_t va, int32_t vb);
+  void MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExclude);
   bool IsNear(int32_t t) const { return nearMark_[t] == nearEpoch_; }
   /// The depth tolerance for triangle t against the line a-b: vertexTol_ if a vertex of t is at a or b.
   double TolFor(int32_t t, const Point3& a, const Point3& b) const {
@@ -191,7 +195,8 @@ class ViewMesh {
   std::vector<int32_t> edgeTri_;
   std::vector<uint8_t> edgeContour_;
   // Hiding triangles at each vertex, and vertices grouped by equal screen position (duplicates).
-  std::vector<uint32_t> vertTriStart_, groupStart_;
+  std::vector<uint32_t> vertTriStart_, groupStart_, faceTriStart_;
+  std::vector<int32_t> faceTri_;
   std::vector<int32_t> vertTri_, posGroup_, groupVerts_;
   std::vector<uint32_t> nearMark_;
   uint32_t nearEpoch_ = 0;
