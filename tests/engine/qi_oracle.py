@@ -58,8 +58,6 @@ def ray_count(scene, camera, points_screen, exclude_faces, depth_tol, margin=1e-
     hiding = np.where(two, area != 0, area > 0)
     sgn = np.sign(area)
     nrm = np.cross(b - a, c - a)
-    used = S[np.unique(scene.triangles)]
-    diag = float(np.linalg.norm(used.max(axis=0) - used.min(axis=0))) if len(used) else 0.0
     out = []
     lines = [None] * len(points_screen) if lines is None else lines
     def line_t(ln):
@@ -79,14 +77,15 @@ def ray_count(scene, camera, points_screen, exclude_faces, depth_tol, margin=1e-
         with np.errstate(divide="ignore", invalid="ignore"):
             z = a[:, 2] - (nrm[:, 0] * (p[0] - a[:, 0]) + nrm[:, 1] * (p[1] - a[:, 1])) / nrm[:, 2]
         # A triangle with a vertex at an end of the line meets it there in space: it hides wherever it
-        # is nearer at all (1e-12 of the scene diagonal, rounding), with no tolerance zone.
+        # is nearer at all (1e-12 of the largest |depth| of it and the line, rounding), no tolerance zone.
         tol = np.full(len(a), float(depth_tol))
         if ln is not None:
             at_end = np.zeros(len(a), bool)
             for q in (ln[0], ln[1]):
                 q = np.asarray(q, float)
                 at_end |= np.all(a == q, axis=1) | np.all(b == q, axis=1) | np.all(c == q, axis=1)
-            tol[at_end] = min(float(depth_tol), 1e-12 * diag)
+            zmax = np.maximum(np.maximum(np.abs(a[:, 2]), np.abs(b[:, 2])), np.maximum(np.abs(c[:, 2]), max(abs(float(ln[0][2])), abs(float(ln[1][2])))))
+            tol[at_end] = np.minimum(float(depth_tol), 1e-12 * zmax[at_end])
         front = z - p[2] > tol
         if np.any(cand & np.isfinite(z) & (np.abs(z - p[2] - tol) <= np.minimum(1e-9 * (1 + np.abs(tol)), 0.05 * tol))):
             out.append(None)

@@ -228,7 +228,6 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   const double diag = nt ? std::sqrt((all.x1 - all.x0) * (all.x1 - all.x0) + (all.y1 - all.y0) * (all.y1 - all.y0) + (zhi - zlo) * (zhi - zlo)) : 0.0;
   sceneSize_ = diag;
   depthTol_ = depthTolerance >= 0 ? depthTolerance : kDepthTolerance * diag;
-  vertexTol_ = std::min(depthTol_, kVertexDepthTolerance * diag);
   edgeContour_.assign(edgeKey_.size(), 0);
   for (const ContourEdge& c : contours_) edgeContour_[EdgeKeyIndex(c.v0, c.v1)] = 1;
   // Hiding triangles per vertex; vertices at one screen position (unwelded duplicates) grouped.
@@ -531,7 +530,8 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
     }
     if (weight != 0) events.push_back({t, -oa * weight});
   };
-  contourGrid_.Query(q, [&](uint32_t ci) {
+  contourGrid_.Begin();
+  contourGrid_.VisitSegment(a.x, a.y, b.x, b.y, 1e-9 * sceneSize_, [&](uint32_t ci) {
     const ContourEdge& c = contours_[ci];
     if (c.v0 == va || c.v1 == va || c.v0 == vb || c.v1 == vb) return;  // all its triangles are near
     const Point3 &c0 = sv_[c.v0], &c1 = sv_[c.v1];
@@ -593,7 +593,8 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
 std::vector<QiPiece> ViewMesh::Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude) {
   std::vector<Event> events;
   Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
-  hidingGrid_.Query(q, [&](uint32_t k) {
+  hidingGrid_.Begin();
+  hidingGrid_.VisitSegment(a.x, a.y, b.x, b.y, 1e-9 * sceneSize_, [&](uint32_t k) {
     const int32_t t = hidingIds_[k];
     if (!triBox_[t].Overlaps(q) || Excluded(triFace_[t], exclude, nExclude)) return;
     double lo, hi;

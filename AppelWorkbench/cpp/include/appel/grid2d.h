@@ -56,6 +56,34 @@ class Grid2D {
     });
   }
 
+  /// Starts a multi-box query: VisitSegment reports each item once until the next Begin().
+  void Begin() {
+    if (++epoch_ == 0) { std::fill(stamp_.begin(), stamp_.end(), 0); epoch_ = 1; }
+  }
+  /// Calls f(item) once (since Begin) for every item in the cells the segment (x0,y0)-(x1,y1) passes
+  /// through, widened by `pad`: the segment is cut into cell-sized pieces, so a long diagonal line
+  /// visits a band of cells rather than its whole bounding box.
+  template <typename F>
+  void VisitSegment(double x0, double y0, double x1, double y1, double pad, F&& f) {
+    if (items_.empty()) return;
+    const double len = std::max(std::fabs(x1 - x0) * sx_, std::fabs(y1 - y0) * sy_);
+    const int n = std::max(1, std::min(1 << 16, static_cast<int>(std::ceil(len))));
+    for (int i = 0; i < n; ++i) {
+      const double s0 = static_cast<double>(i) / n, s1 = static_cast<double>(i + 1) / n;
+      Box2 q;
+      q.Add(x0 + (x1 - x0) * s0, y0 + (y1 - y0) * s0);
+      q.Add(x0 + (x1 - x0) * s1, y0 + (y1 - y0) * s1);
+      q.x0 -= pad; q.y0 -= pad; q.x1 += pad; q.y1 += pad;
+      if (!q.Overlaps(bounds_)) continue;
+      ForCells(q, [&](size_t c) {
+        for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
+          const uint32_t it = items_[k];
+          if (stamp_[it] != epoch_) { stamp_[it] = epoch_; f(it); }
+        }
+      });
+    }
+  }
+
   int nx() const { return nx_; }
   int ny() const { return ny_; }
 

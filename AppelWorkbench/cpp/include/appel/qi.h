@@ -29,8 +29,8 @@ namespace appel {
 /// Depth tolerance relative to the scene diagonal (OpenCASCADE's Precision::Confusion on a 1 m part).
 constexpr double kDepthTolerance = 1e-7;
 
-/// Depth tolerance, relative to the scene diagonal, for a triangle that has a vertex at an end of the
-/// walked line: it meets the line there in space (the same surface network, not a touching part), so
+/// Depth tolerance, relative to the largest screen depth involved, for a triangle that has a vertex at
+/// an end of the walked line: it meets the line there in space (the same surface network, not a touching part), so
 /// it hides the line wherever it is nearer the eye at all (beyond rounding), with no tolerance zone.
 constexpr double kVertexDepthTolerance = 1e-12;
 
@@ -165,13 +165,17 @@ class ViewMesh {
   int64_t EdgeKeyIndex(int32_t u, int32_t v) const;
   void MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExclude);
   bool IsNear(int32_t t) const { return nearMark_[t] == nearEpoch_; }
-  /// The depth tolerance for triangle t against the line a-b: vertexTol_ if a vertex of t is at a or b.
+  /// The depth tolerance for triangle t against the line a-b; if a vertex of t is at a or b, rounding only
+  /// (kVertexDepthTolerance x the largest |screen depth| of the triangle and the line: rounding there).
   double TolFor(int32_t t, const Point3& a, const Point3& b) const {
+    bool atEnd = false;
+    double zmax = std::max(std::fabs(a.z), std::fabs(b.z));
     for (int k = 0; k < 3; ++k) {
       const Point3& v = sv_[tri_[t][k]];
-      if ((v.x == a.x && v.y == a.y && v.z == a.z) || (v.x == b.x && v.y == b.y && v.z == b.z)) return vertexTol_;
+      atEnd = atEnd || (v.x == a.x && v.y == a.y && v.z == a.z) || (v.x == b.x && v.y == b.y && v.z == b.z);
+      zmax = std::max(zmax, std::fabs(v.z));
     }
-    return depthTol_;
+    return atEnd ? std::min(depthTol_, kVertexDepthTolerance * zmax) : depthTol_;
   }
   bool ToleranceEvent(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude);
   /// Depth interval of triangle t hiding the line a-b: [lo, hi] within the clip, where it is nearer
@@ -203,7 +207,7 @@ class ViewMesh {
   std::vector<int32_t> near_;
   std::vector<int64_t> nearEdges_;
   Grid3D hidingGrid3_;
-  double depthTol_ = 0, vertexTol_ = 0, sceneSize_ = 0;
+  double depthTol_ = 0, sceneSize_ = 0;
 };
 
 /// Material lines to walk: scene edges (vertex pairs), the faces each lies on, and a mode per edge
