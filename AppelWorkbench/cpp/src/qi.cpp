@@ -196,6 +196,16 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     edgeTri_.push_back(keys[i].second);
   }
   edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
+  triEdge_.assign(nt, {-1, -1, -1});
+  for (size_t e = 0; e < edgeKey_.size(); ++e)
+    for (uint32_t k = edgeTriStart_[e]; k < edgeTriStart_[e + 1]; ++k) {
+      const int32_t t = edgeTri_[k];
+      const int32_t u = static_cast<int32_t>(edgeKey_[e] >> 32), w = static_cast<int32_t>(edgeKey_[e] & 0xffffffffu);
+      for (int j = 0; j < 3; ++j) {
+        const int32_t p0 = tri_[t][j], p1 = tri_[t][(j + 1) % 3];
+        if ((p0 == u && p1 == w) || (p0 == w && p1 == u)) triEdge_[t][j] = static_cast<int32_t>(e);
+      }
+    }
   // Contour lines (Appel 1967): edges where the hiding triangles on the two sides differ in number.
   contours_.clear(); contourTri_.clear(); contourSide_.clear();
   std::vector<Box2> cbox;
@@ -257,6 +267,18 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     posGroup_[groupVerts_[i]] = static_cast<int32_t>(groupStart_.size() - 1);
   }
   groupStart_.push_back(static_cast<uint32_t>(nv));
+  // A face whose triangles do not all project with one orientation is seen (almost) edge-on: only
+  // then can a line on it cross, in the picture, the border between it and another hiding face.
+  faceFolded_.assign(mesh.nFaces, 0);
+  {
+    std::vector<int8_t> first(mesh.nFaces, 2);
+    for (size_t t = 0; t < nt; ++t) {
+      const int32_t f = triFace_[t];
+      if (facing_[t] == 0) faceFolded_[f] = 1;
+      else if (first[f] == 2) first[f] = facing_[t];
+      else if (first[f] != facing_[t]) faceFolded_[f] = 1;
+    }
+  }
   faceTriStart_.assign(mesh.nFaces + 1, 0);
   for (int32_t t : hidingIds_) ++faceTriStart_[triFace_[t] + 1];
   for (size_t f = 0; f < mesh.nFaces; ++f) faceTriStart_[f + 1] += faceTriStart_[f];
@@ -450,7 +472,7 @@ void ViewMesh::MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   // changes although the edge is no contour (a wall seen edge-on, split into slivers by rounding).
   for (int i = 0; i < nExclude; ++i) {
     const int32_t f = exclude[i];
-    if (f < 0 || static_cast<size_t>(f) + 1 >= faceTriStart_.size()) continue;
+    if (f < 0 || static_cast<size_t>(f) + 1 >= faceTriStart_.size() || !faceFolded_[f]) continue;
     for (uint32_t k = faceTriStart_[f]; k < faceTriStart_[f + 1]; ++k) {
       const int32_t t = faceTri_[k];
       if (nearMark_[t] != nearEpoch_) { nearMark_[t] = nearEpoch_; near_.push_back(t); }
@@ -487,6 +509,24 @@ bool ViewMesh::ToleranceEvent(const Point3& a, const Point3& b, const int32_t* e
       if (event) return;
       const int32_t t = hidingIds_[k];
       if (IsNear(t) || Excluded(triFace_[t], exclude, nExclude)) return;
+      // Float pre-filter (conservative): the part of the line inside the triangle's bounding box,
+      // and the depths there: no event unless the triangle's depth range straddles the line's + tol.
+      const Box2& bx = triBox_[t];
+      const double m = 1e-9 * sceneSize_;
+      double s0 = 0, s1 = 1;
+      const double lo2[2] = {bx.x0 - m, bx.y0 - m}, hi2[2] = {bx.x1 + m, bx.y1 + m}, o2[2] = {a.x, a.y}, d2[2] = {d.x, d.y};
+      for (int j = 0; j < 2; ++j) {
+        if (d2[j] == 0) { if (o2[j] < lo2[j] || o2[j] > hi2[j]) return; continue; }
+        double r0 = (lo2[j] - o2[j]) / d2[j], r1 = (hi2[j] - o2[j]) / d2[j];
+        if (r0 > r1) std::swap(r0, r1);
+        s0 = std::max(s0, r0); s1 = std::min(s1, r1);
+        if (s0 > s1) return;
+      }
+      const double za = a.z + s0 * d.z, zb = a.z + s1 * d.z;
+      const double zl0 = std::min(za, zb) + depthTol_ - m, zl1 = std::max(za, zb) + depthTol_ + m;
+      const double zt0 = std::min(sv_[tri_[t][0]].z, std::min(sv_[tri_[t][1]].z, sv_[tri_[t][2]].z));
+      const double zt1 = std::max(sv_[tri_[t][0]].z, std::max(sv_[tri_[t][1]].z, sv_[tri_[t][2]].z));
+      if (zt0 > zl1 || zt1 < zl0) return;
       double lo = 0, hi = 1, z0, z1;
       if (!ClipWithDepth(t, a, b, &lo, &hi, &z0, &z1, true)) return;
       const double d0 = z0 - (a.z + lo * d.z) - depthTol_, d1 = z1 - (a.z + hi * d.z) - depthTol_;
@@ -545,7 +585,7 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
     for (int j = 0; j < 3; ++j) {
       const int32_t u = std::min(tri_[t][j], tri_[t][(j + 1) % 3]), w = std::max(tri_[t][j], tri_[t][(j + 1) % 3]);
       if (u == va || u == vb || w == va || w == vb) continue;
-      const int64_t e = EdgeKeyIndex(u, w);
+      const int64_t e = triEdge_[t][j];
       if (e < 0 || edgeContour_[e]) continue;
       bool far = false;  // only an edge with a far hiding triangle on it can change the count
       for (uint32_t k = edgeTriStart_[e]; k < edgeTriStart_[e + 1] && !far; ++k) {

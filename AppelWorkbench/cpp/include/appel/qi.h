@@ -197,7 +197,8 @@ class ViewMesh {
   std::vector<uint64_t> edgeKey_;
   std::vector<uint32_t> edgeTriStart_;
   std::vector<int32_t> edgeTri_;
-  std::vector<uint8_t> edgeContour_;
+  std::vector<uint8_t> edgeContour_, faceFolded_;
+  std::vector<std::array<int32_t, 3>> triEdge_;  // edge index of tri_[t][j] -> tri_[t][j+1]
   // Hiding triangles at each vertex, and vertices grouped by equal screen position (duplicates).
   std::vector<uint32_t> vertTriStart_, groupStart_, faceTriStart_;
   std::vector<int32_t> faceTri_;
