@@ -14,7 +14,10 @@ import platform
 import sys
 import time
 
-import numpy as np
+# numpy's BLAS threads spin-wait after each product (e.g. the shadow origins' n @ LIGHT) and the
+# process CPU time of the next timed batch would count them: one BLAS thread.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
@@ -87,10 +90,12 @@ def bench_scene(name, scene, size, repeat):
     build = time.perf_counter() - t0
     row = {"scene": name, "triangles": int(len(scene.triangles)), "eye_rays": int(len(o)),
            "bvh_build_s": build, "bvh_depth": rays.bvh_depth, "traversal": rays.traversal, "isa": rays.isa}
-    for th in (1, 2):
-        t, cpu, hits = best_of(lambda: rays.first_hit(o, d, threads=th), repeat)
-        row[f"eye_mrays_s_{th}t"] = len(o) / t / 1e6
-        row[f"eye_mrays_per_cpu_s_{th}t"] = len(o) / cpu / 1e6
+    # All 1-thread runs first: after a 2-thread run the idle OpenMP worker spin-waits (libgomp's
+    # default spin, ~16 ms with this CPU's slow PAUSE), which a following 1-thread run's process CPU
+    # time would count (it made short batches, e.g. --size 512 shadow rays, look up to 2x slower).
+    t, cpu, hits = best_of(lambda: rays.first_hit(o, d, threads=1), repeat)
+    row["eye_mrays_s_1t"] = len(o) / t / 1e6
+    row["eye_mrays_per_cpu_s_1t"] = len(o) / cpu / 1e6
     on = hits.hit
     row["eye_hit_fraction"] = float(on.mean())
     # Shadow rays from every hit toward a distant light; the same offset origins for both engines
@@ -101,6 +106,10 @@ def bench_scene(name, scene, size, repeat):
     sd = np.broadcast_to(LIGHT, so.shape).copy()
     ex = hits.face[on]
     for th in (1, 2):
+        if th == 2:
+            t, cpu, _ = best_of(lambda: rays.first_hit(o, d, threads=2), repeat)
+            row["eye_mrays_s_2t"] = len(o) / t / 1e6
+            row["eye_mrays_per_cpu_s_2t"] = len(o) / cpu / 1e6
         t, cpu, occ = best_of(lambda: rays.occluded(so, directions=sd, exclude=ex, threads=th), repeat)
         row[f"shadow_mrays_s_{th}t"] = len(so) / t / 1e6
         row[f"shadow_mrays_per_cpu_s_{th}t"] = len(so) / cpu / 1e6
