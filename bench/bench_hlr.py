@@ -100,11 +100,11 @@ def bench_models(names, repeats):
         for view, up in VIEWS:
             cam = Camera.orthographic(view, up=up)
             t_ours, p = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True,
-                                                                          depth_tolerance=lin), repeats)
+                                                                          depth_tolerance=lin), 3 * repeats)
             t_nocheck, p0 = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True, check_every=0,
-                                                                              depth_tolerance=lin), repeats)
+                                                                              depth_tolerance=lin), 3 * repeats)
             t_all, p1 = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True, check_every=1,
-                                                                          depth_tolerance=lin), repeats)
+                                                                          depth_tolerance=lin), 3 * repeats)
             t_exact, _ = median_time(lambda: TechDraw.projectEx(shape, FreeCAD.Vector(*view)), repeats)
             turned, t_tess = view_aligned(FreeCAD, shape, cam, lin)
             try:

@@ -87,7 +87,7 @@ def ray_count(scene, camera, points_screen, exclude_faces, depth_tol, margin=1e-
             zmax = np.maximum(np.maximum(np.abs(a[:, 2]), np.abs(b[:, 2])), np.maximum(np.abs(c[:, 2]), max(abs(float(ln[0][2])), abs(float(ln[1][2])))))
             tol[at_end] = np.minimum(float(depth_tol), 1e-12 * zmax[at_end])
         front = z - p[2] > tol
-        if np.any(cand & np.isfinite(z) & (np.abs(z - p[2] - tol) <= np.minimum(1e-9 * (1 + np.abs(tol)), 0.05 * tol))):
+        if np.any(cand & np.isfinite(z) & (np.abs(z - p[2] - tol) < np.minimum(1e-9 * (1 + np.abs(tol)), 0.05 * tol))):
             out.append(None)
             continue
         count = int(np.sum(cand & front & (m > margin)))

@@ -9,6 +9,17 @@
 namespace appel {
 namespace {
 
+/// Orient2d with its float filter inlined (the walk's inner loops call it millions of times): the
+/// determinant in doubles decides when it exceeds Shewchuk's error bound, else the exact predicate.
+inline int Orient2dFast(double ax, double ay, double bx, double by, double cx, double cy) {
+  const double l = (bx - ax) * (cy - ay), r = (by - ay) * (cx - ax);
+  const double det = l - r;
+  const double bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
+  if (det > bound) return 1;
+  if (-det > bound) return -1;
+  return Orient2d(ax, ay, bx, by, cx, cy);
+}
+
 /// Shortest run kept, as a fraction of its line.
 constexpr double kTinyRun = 1e-9;
 
@@ -16,7 +27,7 @@ inline int Sign(double v) { return (v > 0) - (v < 0); }
 
 /// Orientation of the point p displaced by eps*(1,0)+eps^2*(0,1) against the fixed line c0 -> c1.
 inline int OrientDisplacedPoint(const Point3& c0, const Point3& c1, double px, double py) {
-  int o = Orient2d(c0.x, c0.y, c1.x, c1.y, px, py);
+  int o = Orient2dFast(c0.x, c0.y, c1.x, c1.y, px, py);
   if (o != 0) return o;
   o = Sign(c0.y - c1.y);  // d/d eps of cross(c1 - c0, p + eps*(1,0) - c0)
   if (o != 0) return o;
@@ -31,7 +42,7 @@ inline int DisplacedSide(const Point3& c0, const Point3& c1) {
 
 /// Orientation of the fixed point w against the displaced line a' -> b' (same displacement).
 inline int OrientDisplacedLine(const Point3& a, const Point3& b, const Point3& w) {
-  int o = Orient2d(a.x, a.y, b.x, b.y, w.x, w.y);
+  int o = Orient2dFast(a.x, a.y, b.x, b.y, w.x, w.y);
   if (o != 0) return o;
   o = Sign(b.y - a.y);
   if (o != 0) return o;
@@ -160,7 +171,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     const Vector3 n(mesh.faceNormal[3 * f], mesh.faceNormal[3 * f + 1], mesh.faceNormal[3 * f + 2]);
     if (Dot(Cross(p1 - p0, p2 - p0), n) < 0) std::swap(v[1], v[2]);
     const Point3 &s0 = sv_[v[0]], &s1 = sv_[v[1]], &s2 = sv_[v[2]];
-    const int o = Orient2d(s0.x, s0.y, s1.x, s1.y, s2.x, s2.y);
+    const int o = Orient2dFast(s0.x, s0.y, s1.x, s1.y, s2.x, s2.y);
     facing_[t] = static_cast<int8_t>(o);
     if (o < 0) std::swap(v[1], v[2]);  // keep every projected triangle counter-clockwise
     tri_[t] = v;
@@ -221,7 +232,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
       int32_t w = tri_[t][0];
       for (int j = 0; j < 3; ++j) if (tri_[t][j] != u && tri_[t][j] != v) w = tri_[t][j];
       const Point3& c = sv_[w];
-      const int side = Orient2d(a.x, a.y, b.x, b.y, c.x, c.y);
+      const int side = Orient2dFast(a.x, a.y, b.x, b.y, c.x, c.y);
       weight += side;
       contourTri_.push_back(t);
       contourSide_.push_back(static_cast<int8_t>(side));
@@ -297,7 +308,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
       for (int k = 0; k < 3; ++k) b.Add(sv_[tri_[t][k]].x, sv_[tri_[t][k]].y, sv_[tri_[t][k]].z);
       boxes.push_back(b);
     }
-    hidingGrid3_.Build(boxes, 2.0);
+    hidingGrid3_.Build(boxes, 1.0);
   }
   return Status::Ok;
 }
@@ -321,7 +332,7 @@ int ViewMesh::ContourWeight(int32_t u, int32_t v) const {
     if (!hiding_[t]) continue;
     int32_t w = tri_[t][0];
     for (int j = 0; j < 3; ++j) if (tri_[t][j] != a && tri_[t][j] != b) w = tri_[t][j];
-    weight += Orient2d(pa.x, pa.y, pb.x, pb.y, sv_[w].x, sv_[w].y);
+    weight += Orient2dFast(pa.x, pa.y, pb.x, pb.y, sv_[w].x, sv_[w].y);
   }
   return weight;
 }
@@ -564,7 +575,7 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
       else {
         int32_t x = tri_[tr][0];
         for (int j = 0; j < 3; ++j) if (tri_[tr][j] != u && tri_[tr][j] != w) x = tri_[tr][j];
-        side = Orient2d(c0.x, c0.y, c1.x, c1.y, sv_[x].x, sv_[x].y);
+        side = Orient2dFast(c0.x, c0.y, c1.x, c1.y, sv_[x].x, sv_[x].y);
       }
       weight += side;
     }
