@@ -53,11 +53,14 @@ def test_visible_lines_agree_with_opencascade(model, view, up):
     assert r["near_occt_decided"] >= 0.99, where
 
 
+@pytest.mark.parametrize("check_every", [1, 0], ids=["checked", "propagated"])
 @pytest.mark.parametrize("view,up", VIEWS, ids=["111", "1-1.5", "001", "-1-2.7"])
-def test_every_piece_qi_equals_a_direct_ray_count_at_its_midpoint(model, view, up):
+def test_every_piece_qi_equals_a_direct_ray_count_at_its_midpoint(model, view, up, check_every):
+    """checked: every piece re-checked by the core's count (a disagreement sweeps the line);
+    propagated: no re-check at all, one seed per network of lines carried across vertices."""
     name, shape, scene, deflection = model
     cam = Camera.orthographic(view, up=up)
-    p = visibility.hidden_line_pieces(scene, cam, tangent=True, depth_tolerance=deflection, check_every=1)
+    p = visibility.hidden_line_pieces(scene, cam, tangent=True, depth_tolerance=deflection, check_every=check_every)
     S = screen(scene, cam)
     e = scene.edges[p["edge"]]
     mid = S[e[:, 0]] + p["t"].mean(axis=1)[:, None] * (S[e[:, 1]] - S[e[:, 0]])
