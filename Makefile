@@ -27,7 +27,9 @@ $(CORE): $(VENV)/.stamp $(CPP_SRC)
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$(PY) \
 	      -Dnanobind_DIR=$$($(VPY) -m nanobind --cmake_dir) -DAPPEL_SANITIZE=OFF >/dev/null
 	cmake --build $(BUILD) -j $(JOBS)
-	cp $(BUILD)/_appel$(EXT) $(CORE)
+	# A new file renamed over the old: a FreeCAD or test run that has the module loaded keeps its copy
+	# (copying over a loaded shared library in place crashes that process).
+	cp $(BUILD)/_appel$(EXT) $(CORE).tmp && mv -f $(CORE).tmp $(CORE)
 
 build: deps $(CORE)
 
