@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "appel/raycast.h"
+#include "grid_cube.h"
 
 namespace appel {
 namespace {
@@ -105,34 +106,12 @@ void ExpectAllPathsAgree(RayScene& s, const std::vector<double>& o, const std::v
   }
 }
 
-/// A closed cube [0,n]^3, each side an n x n grid of integer vertices, two triangles per cell.
-void GridCube(int n, std::vector<double>& v, std::vector<int32_t>& t, std::vector<int32_t>& f) {
-  for (int side = 0; side < 6; ++side) {
-    const int axis = side / 2;
-    const bool hi = side % 2;
-    const int base = static_cast<int>(v.size() / 3);
-    for (int i = 0; i <= n; ++i)
-      for (int j = 0; j <= n; ++j) {
-        double p[3];
-        p[axis] = hi ? n : 0;
-        p[(axis + 1) % 3] = i;
-        p[(axis + 2) % 3] = j;
-        v.insert(v.end(), {p[0], p[1], p[2]});
-      }
-    auto id = [&](int i, int j) { return base + i * (n + 1) + j; };
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) {
-        const int a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
-        if (hi) t.insert(t.end(), {a, b, c, a, c, d}); else t.insert(t.end(), {a, c, b, a, d, c});
-        f.insert(f.end(), {side, side});
-      }
-  }
-}
 
 TEST(RayCastPaths, RaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswersOnEveryPath) {
-  std::vector<double> v;
-  std::vector<int32_t> t, f;
-  GridCube(6, v, t, f);
+  const GridCube cube(6);
+  const std::vector<double>& v = cube.v;
+  const std::vector<int32_t>& t = cube.t;
+  const std::vector<int32_t>& f = cube.f;
   RayScene s;
   ASSERT_EQ(s.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
   // Rays aimed exactly at every grid vertex and edge midpoint through interior points (exact values).
@@ -161,9 +140,10 @@ TEST(RayCastPaths, CoherentRaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswe
   // Packets: parallel and perspective rays in picture order through a lattice on the top face of the
   // grid cube (1/64 along rows, 1/8 between them) that holds every vertex of its triangles and points
   // on every edge and diagonal (exact values).
-  std::vector<double> v;
-  std::vector<int32_t> t, f;
-  GridCube(6, v, t, f);
+  const GridCube cube(6);
+  const std::vector<double>& v = cube.v;
+  const std::vector<int32_t>& t = cube.t;
+  const std::vector<int32_t>& f = cube.f;
   RayScene s;
   ASSERT_EQ(s.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
   const Vector3 dir{0.125, 0.25, -1};
@@ -215,9 +195,10 @@ TEST(RayCastPaths, RandomTrianglesAndRaysGetBitIdenticalAnswersOnEveryPath) {
 }
 
 TEST(RayCastPaths, EnvironmentForcesTheSse2Baseline) {
-  std::vector<double> v;
-  std::vector<int32_t> t, f;
-  GridCube(2, v, t, f);
+  const GridCube cube(2);
+  const std::vector<double>& v = cube.v;
+  const std::vector<int32_t>& t = cube.t;
+  const std::vector<int32_t>& f = cube.f;
   ASSERT_EQ(setenv("APPEL_RAY_ISA", "sse2", 1), 0);
   RayScene forced;
   ASSERT_EQ(forced.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
