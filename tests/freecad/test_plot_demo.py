@@ -9,7 +9,6 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(
 from plotkit import EmulatorProcess, compare_strokes, fast_device  # noqa: E402
 
 from AppelWorkbench.engine.render import METHODS, RenderSettings, render  # noqa: E402
-from AppelWorkbench.engine.scene import Camera, Light  # noqa: E402
 from AppelWorkbench.output.hpgl import drawing_to_hpgl  # noqa: E402
 from AppelWorkbench.output.plotter import Sender, SendSettings  # noqa: E402
 
@@ -17,19 +16,14 @@ from AppelWorkbench.output.plotter import Sender, SendSettings  # noqa: E402
 def demo_drawing(spacing_mm=4.0):
     import FreeCAD
 
-    from AppelWorkbench.app.examples import load_example
-    from AppelWorkbench.app.extract import extract_objects
+    from AppelWorkbench.app.examples import console_scene
     from AppelWorkbench.commands.demo import best_method
 
-    console = load_example("console")
     doc = FreeCAD.newDocument("PlotDemo")
     try:
-        scene = extract_objects(console.build(doc))
+        _, scene, camera, lights = console_scene(doc)
     finally:
         FreeCAD.closeDocument(doc.Name)
-    view = console.VIEWS["fig1"]
-    lights = [Light(direction=L["direction"], intensity=L["intensity"]) for L in console.LIGHTS]
-    camera = Camera.orthographic(view["view_dir"], view["up"])
     return render(scene, camera, lights, RenderSettings(method=best_method(METHODS), spacing_mm=spacing_mm)).drawing
 
 

@@ -80,18 +80,14 @@ def test_as1_cutting_planes_agree_with_points(as1, view, lights):
 def test_demo_console_cutting_planes_agree_with_points():
     import FreeCAD
 
-    from AppelWorkbench.app.examples import load_example
-    from AppelWorkbench.app.extract import extract_objects
+    from AppelWorkbench.app.examples import console_scene
 
-    console = load_example("console")
     doc = FreeCAD.newDocument("SectionsConsole")
     try:
-        scene = extract_objects(console.build(doc))
+        _, scene, camera, lights = console_scene(doc)
     finally:
         FreeCAD.closeDocument(doc.Name)
-    view = console.VIEWS["fig1"]
-    lights = [Light(direction=L["direction"], intensity=L["intensity"]) for L in console.LIGHTS]
-    share, n, far, bad = check_agreement(scene, Camera.orthographic(view["view_dir"], view["up"]), lights, 1.5)
+    share, n, far, bad = check_agreement(scene, camera, lights, 1.5)
     print(f"console: {n} spots, {share:.4%} identical; disagreements at {bad[:20].tolist()}")
     assert n > 15000 and share >= 0.995
     assert len(far) == 0, f"disagreements away from any boundary at {far[:10].tolist()}"
