@@ -111,9 +111,7 @@ TEST(RayCastPaths, RaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswersOnEver
   const GridCube cube(6);
   const std::vector<double>& v = cube.v;
   const std::vector<int32_t>& t = cube.t;
-  const std::vector<int32_t>& f = cube.f;
-  RayScene s;
-  ASSERT_EQ(s.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
+  RayScene s = cube.Scene();
   // Rays aimed exactly at every grid vertex and edge midpoint through interior points (exact values).
   std::vector<Point3> targets;
   for (size_t k = 0; k < v.size() / 3; ++k) targets.push_back({v[3 * k], v[3 * k + 1], v[3 * k + 2]});
@@ -141,11 +139,7 @@ TEST(RayCastPaths, CoherentRaysThroughSharedEdgesAndVerticesGetBitIdenticalAnswe
   // grid cube (1/64 along rows, 1/8 between them) that holds every vertex of its triangles and points
   // on every edge and diagonal (exact values).
   const GridCube cube(6);
-  const std::vector<double>& v = cube.v;
-  const std::vector<int32_t>& t = cube.t;
-  const std::vector<int32_t>& f = cube.f;
-  RayScene s;
-  ASSERT_EQ(s.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
+  RayScene s = cube.Scene();
   const Vector3 dir{0.125, 0.25, -1};
   const Point3 eye{3.0, 2.5, 20};
   for (int family = 0; family < 2; ++family) {
@@ -196,16 +190,11 @@ TEST(RayCastPaths, RandomTrianglesAndRaysGetBitIdenticalAnswersOnEveryPath) {
 
 TEST(RayCastPaths, EnvironmentForcesTheSse2Baseline) {
   const GridCube cube(2);
-  const std::vector<double>& v = cube.v;
-  const std::vector<int32_t>& t = cube.t;
-  const std::vector<int32_t>& f = cube.f;
   ASSERT_EQ(setenv("APPEL_RAY_ISA", "sse2", 1), 0);
-  RayScene forced;
-  ASSERT_EQ(forced.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
+  RayScene forced = cube.Scene();
   unsetenv("APPEL_RAY_ISA");
   EXPECT_EQ(forced.Isa(), RayIsa::Sse2);
-  RayScene normal;
-  ASSERT_EQ(normal.Build(v.data(), v.size() / 3, t.data(), f.data(), t.size() / 3), Status::Ok);
+  RayScene normal = cube.Scene();
   EXPECT_EQ(normal.Isa(), RayScene::CpuHasAvx2() ? RayIsa::Avx2 : RayIsa::Sse2);
   EXPECT_EQ(normal.Traversal(), RayTraversal::Packet);
   // The forced scene answers (the baseline kernels run): a ray down onto the top face.
