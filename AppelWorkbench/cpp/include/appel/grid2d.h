@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "appel/buckets.h"
+
 namespace appel {
 
 struct Box2 {
@@ -32,13 +34,7 @@ class Grid2D {
     nx_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(w / cs))));
     ny_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(h / cs))));
     sx_ = nx_ / w; sy_ = ny_ / h;
-    std::vector<uint32_t> count(static_cast<size_t>(nx_) * ny_ + 1, 0);
-    for (size_t i = 0; i < n; ++i) ForCells(boxes[i], [&](size_t c) { ++count[c]; });
-    start_.assign(count.size(), 0);
-    for (size_t c = 1; c < count.size(); ++c) start_[c] = start_[c - 1] + count[c - 1];
-    items_.resize(start_.back());
-    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
-    for (size_t i = 0; i < n; ++i) ForCells(boxes[i], [&](size_t c) { items_[fill[c]++] = static_cast<uint32_t>(i); });
+    FillBuckets(n, static_cast<size_t>(nx_) * ny_, [&](size_t i, auto&& put) { ForCells(boxes[i], put); }, start_, items_);
     stamp_.assign(n, 0);
     epoch_ = 0;
   }

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "appel/buckets.h"
+
 namespace appel {
 
 struct Box3 {
@@ -44,13 +46,7 @@ class Grid3D {
       scale_[k] = nc_[k] / ext[k];
       total *= nc_[k];
     }
-    std::vector<uint32_t> count(total + 1, 0);
-    for (size_t i = 0; i < n; ++i) ForCells(boxes[i], [&](size_t c) { ++count[c]; });
-    start_.assign(count.size(), 0);
-    for (size_t c = 1; c < count.size(); ++c) start_[c] = start_[c - 1] + count[c - 1];
-    items_.resize(start_.back());
-    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
-    for (size_t i = 0; i < n; ++i) ForCells(boxes[i], [&](size_t c) { items_[fill[c]++] = static_cast<uint32_t>(i); });
+    FillBuckets(n, total, [&](size_t i, auto&& put) { ForCells(boxes[i], put); }, start_, items_);
   }
 
   /// Side of a cell (the smallest), to cut long query segments into cell-sized boxes.
