@@ -211,8 +211,9 @@ TEST(QuantitativeInvisibility, RandomBoxesAgreeWithDirectCountInEveryView) {
         if (p.t1 - p.t0 < 1e-5) continue;
         const double tm = 0.5 * (p.t0 + p.t1);
         for (size_t k = 0; k < r.pieceQi.size(); ++k)
-          if (r.pieceEdge[k] == static_cast<int>(e) && r.pieceT[2 * k] <= tm && tm <= r.pieceT[2 * k + 1])
+          if (r.pieceEdge[k] == static_cast<int>(e) && r.pieceT[2 * k] <= tm && tm <= r.pieceT[2 * k + 1]) {
             EXPECT_EQ(r.pieceQi[k], p.qi) << "trial " << trial << " edge " << e << " t " << tm;
+          }
       }
     }
   }
