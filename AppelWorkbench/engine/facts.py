@@ -12,7 +12,7 @@ import numpy as np
 
 from .drawing import fit_transform
 from .scene import KIND_SHEET, Scene
-from .shading import distance_range, reference_distance
+from .shading import distance_range, reference_from_range
 from .unobstructed import (GRAZE_REL, GRAZE_ROUNDED, Viewpoint, closed_objects, grazed_faces, object_label,
                            reflex_objects, object_faces, overlapping_pairs,
                            self_hiding_free)
@@ -154,7 +154,7 @@ class SceneFacts:
     def falloff_range(self, i):
         """(D_min, D_max, D_ref, max |(D_ref/D)^2 - 1|) over the scene's surface for point light i (exact)."""
         d_min, d_max = distance_range(self.scene, self.lights[i].position)
-        d_ref = reference_distance(self.scene, self.lights[i])   # within [d_min, d_max]
+        d_ref = reference_from_range(d_min, d_max)   # within [d_min, d_max]
         if d_min <= 0:
             return d_min, d_max, d_ref, np.inf
         dev = max((d_ref / d_min) ** 2 - 1.0, 1.0 - (d_ref / d_max) ** 2)

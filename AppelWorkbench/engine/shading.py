@@ -67,11 +67,19 @@ def light_vectors(light, points):
 def distance_range(scene, point):
     """(nearest, farthest) distance from `point` to the scene's surface, both exact: the farthest point of
     a polygon is a vertex; the nearest is on a triangle's interior, an edge or a vertex. A rigid motion of
-    scene and point changes neither."""
+    scene and point changes neither. Kept on the scene per point (the planner and every shading pass of
+    a render ask for the same lights), as the ray engine is (engine/raycast.py)."""
+    key = tuple(float(x) for x in point)
+    cache = scene.__dict__.setdefault("_distance_ranges", {})
+    if key not in cache:
+        cache[key] = _distance_range(scene, np.asarray(key))
+    return cache[key]
+
+
+def _distance_range(scene, p):
     v, t = scene.vertices, scene.triangles
     if len(t) == 0:
         return 0.0, 0.0
-    p = np.asarray(point, float)
     a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
     far = float(np.sqrt(max(((x - p) ** 2).sum(axis=1).max() for x in (a, b, c))))
 
@@ -98,7 +106,11 @@ def reference_distance(scene, light):
     """D_ref of a point light: where its falloff factor (D_ref/D)^2 is 1, chosen so that the factor at the
     surface's nearest and farthest point averages 1: D_ref^2 = 2 / (1/Dn^2 + 1/Df^2) (the factor then
     deviates from 1 by the same amount at both). Depends on distances only: rigid motions change nothing."""
-    near, far = distance_range(scene, light.position)
+    return reference_from_range(*distance_range(scene, light.position))
+
+
+def reference_from_range(near, far):
+    """D_ref from the surface's nearest and farthest distance (reference_distance)."""
     if not far > 0:
         return 1.0
     near = max(near, 1e-9 * far)   # a light on the surface: the factor stays finite away from it
