@@ -9,6 +9,8 @@ name them.
 
 from __future__ import annotations
 
+import contextlib
+
 import FreeCAD
 
 from ..engine.errors import AppelError, CoreMissingError, InputError
@@ -24,7 +26,6 @@ ACCURACY = list(presets.NAMES)   # the accuracy study's presets, the same as the
 SHADOW_OUTLINES = ["exact", "segments", "none"]
 PART_VIEW = ["none", "under"]
 LIGHT_KINDS = ("distant", "point")
-ENUMS = {"Accuracy": ACCURACY}
 RESULT_PROPS = ("Status", "Notes", "RenderScale", "PictureOffset", "DrawingSize", "SymbolCount", "Timings")
 
 
@@ -47,7 +48,7 @@ PROPERTIES = [
                                                  "missing entries are 1.0", None),
     ("Accuracy", "App::PropertyEnumeration", "Scene",
      "Accuracy preset (docs/accuracy.md): tessellation of curved faces; choosing one also sets Spacing and "
-     "Method to the study's cheapest settings for it", "draft"),
+     "Method to the study's cheapest settings for it", ACCURACY),
     ("ViewDirection", "App::PropertyVector", "Camera", "Direction from the target toward the eye", (1, -1, 1)),
     ("UpVector", "App::PropertyVector", "Camera", "Up direction of the picture", (0, 0, 1)),
     ("AutoTarget", "App::PropertyBool", "Camera", "Aim at the centre of the sources' bounding box", True),
@@ -93,12 +94,18 @@ class ShadedView:
         self.pending = None   # a result rendered beforehand (GUI worker thread), used by the next execute
 
     # ---- properties: idempotent setup, re-run on restore so old files migrate -----------------------
-    def setup(self, obj):
-        self.quiet = True     # migrating or creating properties is not a user's choice of preset
+    @contextlib.contextmanager
+    def quietly(self):
+        """Property changes inside are not a user's choice of preset (onChanged leaves Spacing/Method)."""
+        self.quiet = True
         try:
-            self._setup(obj)
+            yield
         finally:
             self.quiet = False
+
+    def setup(self, obj):
+        with self.quietly():   # creating or migrating properties
+            self._setup(obj)
 
     def _setup(self, obj):
         methods = _methods()
@@ -108,11 +115,9 @@ class ShadedView:
                 continue
             obj.addProperty(typ, name, group, tip)
             if typ == "App::PropertyEnumeration":
-                setattr(obj, name, methods if default == "methods" else ENUMS.get(name, default))
+                setattr(obj, name, methods if default == "methods" else default)
                 if default == "methods":
                     obj.Method = _default_method(methods)
-                elif isinstance(default, str):
-                    setattr(obj, name, default)
             elif default is not None:
                 setattr(obj, name, _fc(default))
         # The method list grows as methods land: keep the enumeration current, keep the choice.
@@ -358,8 +363,7 @@ def make_shaded_view(sources, page=None, camera=None, lights=None, method=None, 
         if props["Accuracy"] not in ACCURACY:
             raise InputError(f"unknown accuracy preset {props['Accuracy']!r}; use one of: {', '.join(ACCURACY)}")
         obj.Accuracy = props["Accuracy"]     # the preset's spacing and method; what the caller gives wins
-    obj.Proxy.quiet = True
-    try:
+    with obj.Proxy.quietly():
         if method:
             obj.Method = method
         obj.Scale = float(scale)
@@ -367,8 +371,6 @@ def make_shaded_view(sources, page=None, camera=None, lights=None, method=None, 
             if k not in obj.PropertiesList:
                 raise InputError(f"a ShadedView has no property {k!r}")
             setattr(obj, k, v)
-    finally:
-        obj.Proxy.quiet = False
     if page is None:
         page = techdraw.make_page(doc, size, name=name + "Page")
         techdraw.fill_title_block(page, title or doc.Label or doc.Name, None)

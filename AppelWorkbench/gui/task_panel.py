@@ -109,12 +109,9 @@ class ShadedViewPanel:
     def apply(self, obj):
         # The widgets already show the chosen preset's spacing and method (preset_chosen): they win.
         vals = self.values()
-        obj.Proxy.quiet = True
-        try:
+        with obj.Proxy.quietly():
             for k, v in vals.items():
                 setattr(obj, k, v)
-        finally:
-            obj.Proxy.quiet = False
         if self.camera is not None:
             cam = self.camera
             obj.ViewDirection, obj.UpVector = FreeCAD.Vector(*cam.view_dir), FreeCAD.Vector(*cam.up)

@@ -314,12 +314,11 @@ def test_accuracy_preset_sets_the_study_spacing_method_and_tessellation(doc):
 def test_schema_1_view_keeps_its_accuracy_and_spacing_when_the_presets_grow(doc):
     box, plate = box_on_plate(doc)
     sv = features.make_shaded_view([box, plate], recompute=False)
-    sv.Proxy.quiet = True                                    # build an old object as schema 1 saved it
-    sv.Accuracy = ["draft", "normal", "fine"]
-    sv.Accuracy = "fine"
-    sv.Spacing = 2.5
-    sv.SchemaVersion = 1
-    sv.Proxy.quiet = False
+    with sv.Proxy.quietly():                                 # build an old object as schema 1 saved it
+        sv.Accuracy = ["draft", "normal", "fine"]
+        sv.Accuracy = "fine"
+        sv.Spacing = 2.5
+        sv.SchemaVersion = 1
     sv.Proxy.setup(sv)                                       # what onDocumentRestored runs
     assert len(sv.getEnumerationsOfProperty("Accuracy")) == 5 and sv.Accuracy == "fine"
     assert sv.Spacing.Value == 2.5 and sv.SchemaVersion == features.SCHEMA
