@@ -47,37 +47,11 @@ bool IntersectTriangle(const ShearedRay& r, const Point3& p0, const Point3& p1, 
 }
 
 Vector3 HitPointError(const TriangleRecord& tri, double b0, double b1, double b2) {
-  const Vector3 s = Abs(tri.p0 * b0) + Abs(tri.p1 * b1) + Abs(tri.p2 * b2);
-  return s * Gamma(7);
+  return sse2::PointError(tri, b0, b1, b2);
 }
-
-namespace {
-
-// std::nextafter(v, +-inf) without the libm call (bit for bit the same, NaN and infinities included).
-inline double NextUp(double v) {
-  if (std::isinf(v) && v > 0) return v;
-  if (v != v) return v;
-  if (v == 0) return std::numeric_limits<double>::denorm_min();
-  uint64_t b;
-  std::memcpy(&b, &v, sizeof b);
-  b = v > 0 ? b + 1 : b - 1;
-  std::memcpy(&v, &b, sizeof b);
-  return v;
-}
-inline double NextDown(double v) { return -NextUp(-v); }
-
-}  // namespace
 
 Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n, const Vector3& w) {
-  const double dist = Dot(Abs(n), pError);
-  Vector3 offset = n * dist;
-  if (Dot(w, n) < 0) offset = -offset;
-  Point3 po = p + offset;
-  for (int i = 0; i < 3; ++i) {
-    if (offset[i] > 0) po[i] = NextUp(po[i]);
-    else if (offset[i] < 0) po[i] = NextDown(po[i]);
-  }
-  return po;
+  return sse2::OffsetOrigin(p, pError, n, w);
 }
 
 Status RayScene::Build(const double* vertices, size_t nv, const int32_t* triangles, const int32_t* triFace,

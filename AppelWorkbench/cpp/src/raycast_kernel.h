@@ -101,6 +101,42 @@ APPEL_RAY_INLINE bool HitTriangle(const ShearedRay& r, const Point3& p0, const P
   return true;
 }
 
+// ---- Hit points and shadow-ray origins (inlined here: a call from AVX code into SSE code that the
+// dirty upper register halves slow down, e.g. after glibc's AVX-512 memcpy, cost 2x on shadow rays) --
+
+/// Conservative rounding error of a point interpolated from barycentrics (pbrt-v4: gamma(7) |b_i p_i|).
+APPEL_RAY_INLINE Vector3 PointError(const TriangleRecord& tri, double b0, double b1, double b2) {
+  const Vector3 s = Abs(tri.p0 * b0) + Abs(tri.p1 * b1) + Abs(tri.p2 * b2);
+  return s * Gamma(7);
+}
+
+/// std::nextafter(v, +-inf) without the libm call (bit for bit the same, NaN and infinities included).
+APPEL_RAY_INLINE double NextUp(double v) {
+  if (std::isinf(v) && v > 0) return v;
+  if (v != v) return v;
+  if (v == 0) return std::numeric_limits<double>::denorm_min();
+  uint64_t b;
+  std::memcpy(&b, &v, sizeof b);
+  b = v > 0 ? b + 1 : b - 1;
+  std::memcpy(&v, &b, sizeof b);
+  return v;
+}
+APPEL_RAY_INLINE double NextDown(double v) { return -NextUp(-v); }
+
+/// The origin moved off its surface by the rounding-error bound along the normal, to the side of w,
+/// rounded away (pbrt-v4 OffsetRayOrigin).
+APPEL_RAY_INLINE Point3 OffsetOrigin(const Point3& p, const Vector3& pError, const Vector3& n, const Vector3& w) {
+  const double dist = Dot(Abs(n), pError);
+  Vector3 offset = n * dist;
+  if (Dot(w, n) < 0) offset = -offset;
+  Point3 po = p + offset;
+  for (int i = 0; i < 3; ++i) {
+    if (offset[i] > 0) po[i] = NextUp(po[i]);
+    else if (offset[i] < 0) po[i] = NextDown(po[i]);
+  }
+  return po;
+}
+
 // ---- What a query does at each triangle a traversal reaches (return true: stop) ----------------------
 
 /// The last few triangles a ray tested (a split triangle sits in several leaves; a ray often meets
@@ -128,6 +164,12 @@ struct FirstHitVisit {
   Mailbox seen;
   FirstHitVisit() = default;
   FirstHitVisit(const ShearedRay& r, const TriangleRecord* t) : ray(&r), tris(t) {}
+  APPEL_RAY_INLINE void Reset(const ShearedRay& r, const TriangleRecord* t) {
+    ray = &r;
+    tris = t;
+    found = false;
+    seen = Mailbox();
+  }
   APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
     RayHit h;
     if (seen.Seen(tri.tri)) return false;
@@ -163,6 +205,13 @@ struct AnyHitVisit {
   Mailbox seen;
   AnyHitVisit() = default;
   AnyHitVisit(const ShearedRay& r, int32_t a, int32_t b) : ray(&r), excludeA(a), excludeB(b) {}
+  APPEL_RAY_INLINE void Reset(const ShearedRay& r, int32_t a, int32_t b) {
+    ray = &r;
+    excludeA = a;
+    excludeB = b;
+    blocked = false;
+    seen = Mailbox();
+  }
   APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
     if (tri.face == excludeA || tri.face == excludeB || seen.Seen(tri.tri)) return false;
     RayHit h;
@@ -654,7 +703,7 @@ APPEL_RAY_INLINE void StoreFirstHit(const RayTrees& trees, const FirstHitVisit& 
     const RayHit& h = visit.best;
     const TriangleRecord& rec = trees.tris[h.slot];
     const Point3 p = rec.p0 * h.b0 + rec.p1 * h.b1 + rec.p2 * h.b2;
-    const Vector3 e = HitPointError(rec, h.b0, h.b1, h.b2);
+    const Vector3 e = PointError(rec, h.b0, h.b1, h.b2);
     face[i] = rec.face;
     tri[i] = rec.tri;
     t[i] = h.t;
@@ -680,9 +729,9 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
     const int n = static_cast<int>(std::min<int64_t>(kPacket, end - i0));
     for (int r = 0; r < n; ++r) {
       const int64_t i = i0 + r;
-      rays[r] = ShearedRay(Point3(o[3 * i], o[3 * i + 1], o[3 * i + 2]), Vector3(d[3 * i], d[3 * i + 1], d[3 * i + 2]));
+      rays[r].Set(Point3(o[3 * i], o[3 * i + 1], o[3 * i + 2]), Vector3(d[3 * i], d[3 * i + 1], d[3 * i + 2]));
       tm[r] = tMax ? tMax[i] : kInf;
-      visit[r] = FirstHitVisit(rays[r], trees.tris);
+      visit[r].Reset(rays[r], trees.tris);
     }
     if (trees.packets && n == kPacket && MakePacket(rays, tm, trees.sceneDiag, P)) {
       TracePacket<true>(trees.wide, trees.tris, P, visit);
@@ -715,11 +764,11 @@ APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, c
       Point3 start = p;
       if (exA >= 0 && exA < trees.faceCount) {
         const Vector3 err = pError ? Vector3(pError[3 * i], pError[3 * i + 1], pError[3 * i + 2]) : Abs(p) * Gamma(7);
-        start = OffsetRayOrigin(p, err, trees.faceNormal[exA], w);
+        start = OffsetOrigin(p, err, trees.faceNormal[exA], w);
       }
-      rays[r] = ShearedRay(start, toTarget ? v - start : v);
+      rays[r].Set(start, toTarget ? v - start : v);
       tm[r] = toTarget ? 1.0 : kInf;
-      visit[r] = AnyHitVisit(rays[r], exA, exB);
+      visit[r].Reset(rays[r], exA, exB);
     }
     if (trees.packets && n == kPacket && MakePacket(rays, tm, trees.sceneDiag, P)) {
       TracePacket<false>(trees.wide, trees.tris, P, visit);

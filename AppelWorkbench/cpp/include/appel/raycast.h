@@ -77,10 +77,15 @@ struct ShearedRay {
   double okx, oky, okz;  // the origin's components in the permuted order
   int negX, negY, negZ;
   ShearedRay() = default;
-  explicit ShearedRay(const Point3& origin, const Vector3& dir);
+  explicit ShearedRay(const Point3& origin, const Vector3& dir) { Set(origin, dir); }
+  /// In place (batches fill arrays of rays: building a temporary and copying it made scalar stores
+  /// that 16-byte loads re-read, a store-forwarding stall per field).
+  void Set(const Point3& origin, const Vector3& dir);
 };
 
-inline ShearedRay::ShearedRay(const Point3& origin, const Vector3& dir) : o(origin), d(dir) {
+inline void ShearedRay::Set(const Point3& origin, const Vector3& dir) {
+  o = origin;
+  d = dir;
   invD = {1.0 / d.x, 1.0 / d.y, 1.0 / d.z};
   negX = std::signbit(invD.x);
   negY = std::signbit(invD.y);
