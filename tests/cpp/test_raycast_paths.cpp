@@ -81,6 +81,11 @@ bool SameBytes(const std::vector<T>& a, const std::vector<T>& b) {
 /// coherent: the rays come in coherent runs, so the packet path must trace most of them together.
 void ExpectAllPathsAgree(RayScene& s, const std::vector<double>& o, const std::vector<double>& d, bool coherent = false) {
   const std::vector<Path> paths = Paths();
+  // Coherent batches come in rows: the packet path traces them in tiles (TileOrder), the others in
+  // the order given; the answers must not tell the difference.
+  if (coherent) {
+    EXPECT_EQ(TileOrder(o.data(), d.data(), o.size() / 3).size(), o.size() / 3);
+  }
   const Answers ref = Run(s, paths[0], o, d, {});
   int hits = 0;
   for (int32_t f : ref.face) hits += f >= 0;

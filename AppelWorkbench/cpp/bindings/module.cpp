@@ -93,18 +93,30 @@ const double* OptionalPerRay(const InArray<double>& a, size_t n, size_t cols, co
   return a.data();
 }
 
+/// An output array the kernels fill completely: allocated without the zeroing pass of std::vector
+/// (64 bytes a ray for first hits: a memset as long as a tenth of the batch).
+template <typename T>
+struct RayOut {
+  T* data;
+  nb::capsule owner;
+  explicit RayOut(size_t n)
+      : data(new T[n > 0 ? n : 1]), owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); }) {}
+  nb::ndarray<nb::numpy, T> Array(std::initializer_list<size_t> shape) {
+    return nb::ndarray<nb::numpy, T>(data, shape.size(), shape.begin(), owner);
+  }
+};
+
 nb::tuple RayIntersect(const appel::RayScene& s, InArray<double> o, InArray<double> d, InArray<double> tMax, int threads) {
   RequireRays(o, d);
   const size_t n = o.shape(0);
   const double* tm = OptionalPerRay(tMax, n, 1, "tmax");
-  std::vector<int32_t> face(n), tri(n);
-  std::vector<double> t(n), point(3 * n), err(3 * n);
+  RayOut<int32_t> face(n), tri(n);
+  RayOut<double> t(n), point(3 * n), err(3 * n);
   {
     nb::gil_scoped_release release;
-    s.IntersectBatch(o.data(), d.data(), tm, n, threads, face.data(), tri.data(), t.data(), point.data(), err.data());
+    s.IntersectBatch(o.data(), d.data(), tm, n, threads, face.data, tri.data, t.data, point.data, err.data);
   }
-  return nb::make_tuple(ToNumpy(std::move(face), {n}), ToNumpy(std::move(tri), {n}), ToNumpy(std::move(t), {n}),
-                        ToNumpy(std::move(point), {n, 3}), ToNumpy(std::move(err), {n, 3}));
+  return nb::make_tuple(face.Array({n}), tri.Array({n}), t.Array({n}), point.Array({n, 3}), err.Array({n, 3}));
 }
 
 nb::ndarray<nb::numpy, uint8_t> RayOccluded(const appel::RayScene& s, InArray<double> o, InArray<double> d, bool toTarget,
@@ -118,12 +130,12 @@ nb::ndarray<nb::numpy, uint8_t> RayOccluded(const appel::RayScene& s, InArray<do
     else throw nb::value_error("exclude: (N,) or (N,2) face ids");
   }
   const double* pe = OptionalPerRay(pError, n, 3, "p_error");
-  std::vector<uint8_t> out(n);
+  RayOut<uint8_t> out(n);
   {
     nb::gil_scoped_release release;
-    s.OccludedBatch(o.data(), d.data(), toTarget, cols ? exclude.data() : nullptr, cols, pe, n, threads, out.data());
+    s.OccludedBatch(o.data(), d.data(), toTarget, cols ? exclude.data() : nullptr, cols, pe, n, threads, out.data);
   }
-  return ToNumpy(std::move(out), {n});
+  return out.Array({n});
 }
 
 std::string RayTraversalName(const appel::RayScene& s) {

@@ -2,14 +2,15 @@
 #include "appel/raycast.h"
 
 #include <immintrin.h>
-#include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <thread>
 #include <vector>
 
 #include "appel/predicates.h"
@@ -248,40 +249,72 @@ int32_t RayScene::CountHits(const Point3& o, const Vector3& d, double tMax) cons
   return isa_ == RayIsa::Avx2 ? avx2::CountHits(Trees(), o, d, tMax) : sse2::CountHits(Trees(), o, d, tMax);
 }
 
-// Batches: chunks of rays to the kernels of the chosen instruction set, chunks shared out dynamically.
+// Batches: chunks of rays to the kernels of the chosen instruction set, chunks shared out dynamically
+// among std::threads started for the call (OpenMP's idle workers spin-wait ~16 ms after each parallel
+// region, CPU taken from whatever runs next on a 2-core machine).
 constexpr int64_t kChunk = 256;
+constexpr int64_t kRaysPerThread = 4096;  // smaller batches: fewer threads (starting one costs ~30 us)
+
+namespace {
+
+/// Calls run(begin, end) for chunks of [0, count), on up to `threads` threads; returns the sum of
+/// what the calls return.
+template <typename Run>
+int64_t ForChunks(int64_t count, int threads, const Run& run) {
+  const int64_t useful = std::max<int64_t>(1, count / kRaysPerThread);
+  const int n = static_cast<int>(std::min<int64_t>(std::max(1, threads), useful));
+  std::atomic<int64_t> next{0};
+  auto work = [&]() {
+    int64_t sum = 0;
+    for (int64_t c; (c = next.fetch_add(kChunk, std::memory_order_relaxed)) < count;)
+      sum += run(c, std::min(count, c + kChunk));
+    return sum;
+  };
+  if (n == 1) return work();
+  std::vector<int64_t> sums(n, 0);
+  std::vector<std::thread> pool;
+  pool.reserve(n - 1);
+  for (int k = 1; k < n; ++k) pool.emplace_back([&, k] { sums[k] = work(); });
+  sums[0] = work();
+  for (std::thread& th : pool) th.join();
+  int64_t total = 0;
+  for (int64_t s : sums) total += s;
+  return total;
+}
+
+}  // namespace
 
 void RayScene::IntersectBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
                               int32_t* face, int32_t* tri, double* t, double* point, double* pError) const {
   const RayTrees trees = Trees();
   auto* range = isa_ == RayIsa::Avx2 ? &avx2::IntersectRange : &sse2::IntersectRange;
-  const int64_t count = static_cast<int64_t>(n);
-  int64_t packets = 0;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads)) reduction(+ : packets)
-  for (int64_t c = 0; c < count; c += kChunk)
-    packets += range(trees, o, d, tMax, c, std::min(count, c + kChunk), face, tri, t, point, pError);
-  lastPackets_ = packets;
+  // Packets: rays given in rows (a roster's eye rays) are traced in 4 x 4 tiles.
+  const std::vector<int32_t> order = trees.packets ? TileOrder(o, d, n) : std::vector<int32_t>();
+  const int32_t* ord = order.empty() ? nullptr : order.data();
+  lastPackets_ = ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
+    return range(trees, o, d, tMax, ord, b, e, face, tri, t, point, pError);
+  });
 }
 
 void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, const int32_t* exclude,
                              int excludeCols, const double* pError, size_t n, int threads, uint8_t* out) const {
   const RayTrees trees = Trees();
   auto* range = isa_ == RayIsa::Avx2 ? &avx2::OccludedRange : &sse2::OccludedRange;
-  const int64_t count = static_cast<int64_t>(n);
-  int64_t packets = 0;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads)) reduction(+ : packets)
-  for (int64_t c = 0; c < count; c += kChunk)
-    packets += range(trees, o, d, toTarget, exclude, excludeCols, pError, c, std::min(count, c + kChunk), out);
-  lastPackets_ = packets;
+  const std::vector<int32_t> order = trees.packets && !toTarget ? TileOrder(o, d, n) : std::vector<int32_t>();
+  const int32_t* ord = order.empty() ? nullptr : order.data();
+  lastPackets_ = ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
+    return range(trees, o, d, toTarget, exclude, excludeCols, pError, ord, b, e, out);
+  });
 }
 
 void RayScene::CountHitsBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
                               int32_t* out) const {
   const RayTrees trees = Trees();
   auto* range = isa_ == RayIsa::Avx2 ? &avx2::CountHitsRange : &sse2::CountHitsRange;
-  const int64_t count = static_cast<int64_t>(n);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(1, threads))
-  for (int64_t c = 0; c < count; c += kChunk) range(trees, o, d, tMax, c, std::min(count, c + kChunk), out);
+  ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
+    range(trees, o, d, tMax, b, e, out);
+    return int64_t{0};
+  });
 }
 
 }  // namespace appel

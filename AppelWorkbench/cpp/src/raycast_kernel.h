@@ -716,10 +716,12 @@ APPEL_RAY_INLINE void StoreFirstHit(const RayTrees& trees, const FirstHitVisit& 
   }
 }
 
-/// Returns the number of packets traced together (the rest went ray by ray).
+/// Rays order[begin..end) (order null: begin..end), answers stored at each ray's own index. Returns the
+/// number of packets traced together (the rest went ray by ray).
 APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,
-                                        int64_t begin, int64_t end, int32_t* face, int32_t* tri, double* t,
-                                        double* point, double* pError) {
+                                        const int32_t* order, int64_t begin, int64_t end, int32_t* face, int32_t* tri,
+                                        double* t, double* point, double* pError) {
+  int64_t index[kPacket];
   int64_t packets = 0;
   ShearedRay rays[kPacket];
   double tm[kPacket];
@@ -728,7 +730,7 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
     const int n = static_cast<int>(std::min<int64_t>(kPacket, end - i0));
     for (int r = 0; r < n; ++r) {
-      const int64_t i = i0 + r;
+      const int64_t i = index[r] = order ? order[i0 + r] : i0 + r;
       rays[r].Set(Point3(o[3 * i], o[3 * i + 1], o[3 * i + 2]), Vector3(d[3 * i], d[3 * i + 1], d[3 * i + 2]));
       tm[r] = tMax ? tMax[i] : kInf;
       visit[r].Reset(rays[r], trees.tris);
@@ -739,14 +741,15 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
     } else {
       for (int r = 0; r < n; ++r) Traverse<true>(trees, rays[r], tm[r], visit[r]);
     }
-    for (int r = 0; r < n; ++r) StoreFirstHit(trees, visit[r], i0 + r, face, tri, t, point, pError);
+    for (int r = 0; r < n; ++r) StoreFirstHit(trees, visit[r], index[r], face, tri, t, point, pError);
   }
   return packets;
 }
 
 APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,
-                                       const int32_t* exclude, int excludeCols, const double* pError, int64_t begin,
-                                       int64_t end, uint8_t* out) {
+                                       const int32_t* exclude, int excludeCols, const double* pError,
+                                       const int32_t* order, int64_t begin, int64_t end, uint8_t* out) {
+  int64_t index[kPacket];
   int64_t packets = 0;
   ShearedRay rays[kPacket];
   double tm[kPacket];
@@ -755,7 +758,7 @@ APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, c
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
     const int n = static_cast<int>(std::min<int64_t>(kPacket, end - i0));
     for (int r = 0; r < n; ++r) {
-      const int64_t i = i0 + r;
+      const int64_t i = index[r] = order ? order[i0 + r] : i0 + r;
       const Point3 p(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
       const Vector3 v(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
       const int32_t exA = excludeCols > 0 ? exclude[excludeCols * i] : -1;
@@ -776,7 +779,7 @@ APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, c
     } else {
       for (int r = 0; r < n; ++r) Traverse<false>(trees, rays[r], tm[r], visit[r]);
     }
-    for (int r = 0; r < n; ++r) out[i0 + r] = visit[r].blocked ? 1 : 0;
+    for (int r = 0; r < n; ++r) out[index[r]] = visit[r].blocked ? 1 : 0;
   }
   return packets;
 }

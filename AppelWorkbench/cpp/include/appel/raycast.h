@@ -121,6 +121,11 @@ Vector3 HitPointError(const TriangleRecord& tri, double b0, double b1, double b2
 /// side of w, rounded away (pbrt-v4 OffsetRayOrigin). Never a fixed epsilon.
 Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n, const Vector3& w);
 
+/// A visiting order for a batch given in picture order (rows of a roster, one after the other): 4 x 4
+/// tiles of neighbouring rows and columns, so a packet of 16 is a compact beam. Empty when the batch
+/// does not come in rows of (nearly) equal length; then it is traced in the order given.
+std::vector<int32_t> TileOrder(const double* origins, const double* directions, size_t n);
+
 /// The scene for ray queries: triangles with face ids, the BVH, and one unit normal per face.
 class RayScene {
  public:
@@ -135,7 +140,7 @@ class RayScene {
   /// Number of triangle crossings before tMax (every hit, each shared edge/vertex crossing once).
   int32_t CountHits(const Point3& o, const Vector3& d, double tMax) const;
 
-  // Batched queries (rays in, arrays out), parallel over rays with `threads` OpenMP threads.
+  // Batched queries (rays in, arrays out), parallel over rays with up to `threads` threads.
   void IntersectBatch(const double* o, const double* d, const double* tMax, size_t n, int threads, int32_t* face,
                       int32_t* tri, double* t, double* point, double* pError) const;
   /// Shadow rays from surface points. Direction mode: d is the direction, tMax = inf. Target mode:
