@@ -93,14 +93,18 @@ const double* OptionalPerRay(const InArray<double>& a, size_t n, size_t cols, co
   return a.data();
 }
 
-/// An output array the kernels fill completely: allocated without the zeroing pass of std::vector
-/// (64 bytes a ray for first hits: a memset as long as a tenth of the batch).
+/// An output array the kernels fill completely: no zeroing pass (std::vector's memset of 64 bytes a
+/// ray for first hits) and huge pages for large batches (appel::AllocateRayOutput).
 template <typename T>
 struct RayOut {
   T* data;
   nb::capsule owner;
-  explicit RayOut(size_t n)
-      : data(new T[n > 0 ? n : 1]), owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); }) {}
+  explicit RayOut(size_t n) : data(Allocate(n)), owner(data, [](void* p) noexcept { appel::FreeRayOutput(p); }) {}
+  static T* Allocate(size_t n) {
+    void* p = appel::AllocateRayOutput(n * sizeof(T));
+    if (!p) throw std::bad_alloc();
+    return static_cast<T*>(p);
+  }
   nb::ndarray<nb::numpy, T> Array(std::initializer_list<size_t> shape) {
     return nb::ndarray<nb::numpy, T>(data, shape.size(), shape.begin(), owner);
   }

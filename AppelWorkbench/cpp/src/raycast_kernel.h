@@ -518,13 +518,15 @@ APPEL_RAY_INLINE double PacketMax(const double* tMax) {
 /// lies in [lo, hi]: with the packet's inverse directions of one sign, the extreme products are at
 /// known corners of the bounds (oNear = the origin bound that makes plane - o smallest on the near
 /// side, oFar largest on the far side), and rounding is monotone, so the rounded corners enclose it.
+/// Which inverse bound gives the extreme depends on the sign of plane - o; with iLo <= iHi of one sign
+/// the smaller (larger) of the two products is that one, so a min (max) picks it without a compare.
 APPEL_RAY_INLINE v4d NearLo(v4d plane, v4d oNear, v4d iLo, v4d iHi) {
   const v4d x = plane - oNear;
-  return x >= 0.0 ? x * iLo : x * iHi;
+  return Min4(x * iLo, x * iHi);
 }
 APPEL_RAY_INLINE v4d FarHi(v4d plane, v4d oFar, v4d iLo, v4d iHi) {
   const v4d x = plane - oFar;
-  return x >= 0.0 ? x * iHi : x * iLo;
+  return Max4(x * iHi, x * iLo);
 }
 
 APPEL_RAY_INLINE v4d Abs4(v4d x) {

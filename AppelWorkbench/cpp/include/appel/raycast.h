@@ -126,6 +126,11 @@ Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n,
 /// does not come in rows of (nearly) equal length; then it is traced in the order given.
 std::vector<int32_t> TileOrder(const double* origins, const double* directions, size_t n);
 
+/// Memory for a batch's output arrays (malloc, or transparent huge pages for large ones; null when out
+/// of memory); release with FreeRayOutput.
+void* AllocateRayOutput(size_t bytes);
+void FreeRayOutput(void* p);
+
 /// The scene for ray queries: triangles with face ids, the BVH, and one unit normal per face.
 class RayScene {
  public:
