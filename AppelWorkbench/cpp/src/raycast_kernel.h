@@ -608,6 +608,15 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
       const v4d tf = Min4(Min4(Min4(txf, Splat(tFar)), tyf), tzf);
       int mask = LessEqualMask(tn, tf);
       if (mask == 0) goto pop;
+      if (!kOrdered) {  // any order: the first hit child next, the others wait
+        int k = __builtin_ctz(mask);
+        cur = {ref[k], tn[k], cur.ref.child, k};
+        for (mask &= mask - 1; mask; mask &= mask - 1) {
+          k = __builtin_ctz(mask);
+          stack[sp++] = {ref[k], tn[k], cur.node, k};
+        }
+        continue;
+      }
       Entry e[4];
       int m = 0;
       do {
@@ -615,8 +624,7 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
         mask &= mask - 1;
         Entry x = {ref[k], tn[k], cur.ref.child, k};
         int j = m++;
-        if (kOrdered)
-          while (j > 0 && e[j - 1].tNear < x.tNear) { e[j] = e[j - 1]; --j; }
+        while (j > 0 && e[j - 1].tNear < x.tNear) { e[j] = e[j - 1]; --j; }
         e[j] = x;
       } while (mask);
       for (int i = 0; i + 1 < m; ++i) stack[sp++] = e[i];

@@ -99,7 +99,7 @@ inline void ShearedRay::Set(const Point3& origin, const Vector3& dir) {
   if (D[kz] < 0) std::swap(kx, ky);  // keep the winding
   sx = D[kx] / D[kz];
   sy = D[ky] / D[kz];
-  sz = 1.0 / D[kz];
+  sz = reinterpret_cast<const double*>(&invD)[kz];  // = 1.0 / D[kz], already divided
   okx = O[kx];
   oky = O[ky];
   okz = O[kz];
