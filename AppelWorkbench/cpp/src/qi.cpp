@@ -158,6 +158,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   hiding_.assign(nt, 0);
   facing_.assign(nt, 0);
   triBox_.resize(nt);
+  plane_.resize(nt);
   hidingIds_.clear();
   allIds_.clear();
   for (size_t t = 0; t < nt; ++t) {
@@ -180,18 +181,12 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     Box2 b;
     b.Add(s0.x, s0.y); b.Add(s1.x, s1.y); b.Add(s2.x, s2.y);
     triBox_[t] = b;
+    const Vector3 nrm = Cross(sv_[v[1]] - sv_[v[0]], sv_[v[2]] - sv_[v[0]]);
+    plane_[t] = {nrm.x, nrm.y, nrm.z, Dot(nrm, sv_[v[0]] - Point3()), std::fabs(nrm.x) + std::fabs(nrm.y) + std::fabs(nrm.z)};
     if (o != 0) allIds_.push_back(static_cast<int32_t>(t));
     if (hiding_[t]) hidingIds_.push_back(static_cast<int32_t>(t));
   }
-  {
-    std::vector<Box2> boxes;
-    boxes.reserve(hidingIds_.size());
-    for (int32_t t : hidingIds_) boxes.push_back(triBox_[t]);
-    hidingGrid_.Build(boxes, 2.0);
-    boxes.clear();
-    for (int32_t t : allIds_) boxes.push_back(triBox_[t]);
-    allGrid_.Build(boxes, 2.0);
-  }
+  allGridBuilt_ = false;  // built on first use (shadows only)
   // Triangle-edge table: every edge with the triangles on it.
   std::vector<std::pair<uint64_t, int32_t>> keys;
   keys.reserve(3 * nt);
@@ -248,6 +243,9 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   for (size_t i = 0; i < nv; ++i) if (used[i]) { all.Add(sv_[i].x, sv_[i].y); zlo = std::min(zlo, sv_[i].z); zhi = std::max(zhi, sv_[i].z); }
   const double diag = nt ? std::sqrt((all.x1 - all.x0) * (all.x1 - all.x0) + (all.y1 - all.y0) * (all.y1 - all.y0) + (zhi - zlo) * (zhi - zlo)) : 0.0;
   sceneSize_ = diag;
+  coordMax_ = 0;
+  for (size_t i = 0; i < nv; ++i)
+    if (used[i]) coordMax_ = std::max(coordMax_, std::max(std::fabs(sv_[i].x), std::max(std::fabs(sv_[i].y), std::fabs(sv_[i].z))));
   depthTol_ = depthTolerance >= 0 ? depthTolerance : kDepthTolerance * diag;
   edgeContour_.assign(edgeKey_.size(), 0);
   for (const ContourEdge& c : contours_) edgeContour_[EdgeKeyIndex(c.v0, c.v1)] = 1;
@@ -300,16 +298,9 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   }
   nearMark_.assign(nt, 0);
   nearEpoch_ = 0;
-  {
-    std::vector<Box3> boxes;
-    boxes.reserve(hidingIds_.size());
-    for (int32_t t : hidingIds_) {
-      Box3 b;
-      for (int k = 0; k < 3; ++k) b.Add(sv_[tri_[t][k]].x, sv_[tri_[t][k]].y, sv_[tri_[t][k]].z);
-      boxes.push_back(b);
-    }
-    hidingGrid3_.Build(boxes, 1.0);
-  }
+  // Hiding triangles by picture-plane cell with their depth range per cell: the ray counts, the sweep
+  // and the search for surfaces within the depth tolerance of a line all query it.
+  hidingGrid_.Build(sv_, tri_, hidingIds_, plane_, 1e-9 * (sceneSize_ + coordMax_), 1e-9 * sceneSize_, 2.0);
   return Status::Ok;
 }
 
@@ -358,9 +349,8 @@ double ViewMesh::PlaneDepth(int32_t t, double x, double y) const {
 }
 
 int ViewMesh::CountHiding(const Point3& p, const int32_t* exclude, int nExclude) {
-  Box2 q; q.Add(p.x, p.y);
   int count = 0;
-  hidingGrid_.Query(q, [&](uint32_t k) {
+  hidingGrid_.VisitPoint(p.x, p.y, p.z, [&](uint32_t k) {
     const int32_t t = hidingIds_[k];
     const Box2& b = triBox_[t];
     if (p.x < b.x0 || p.x > b.x1 || p.y < b.y0 || p.y > b.y1) return;
@@ -372,8 +362,18 @@ int ViewMesh::CountHiding(const Point3& p, const int32_t* exclude, int nExclude)
   return count;
 }
 
+void ViewMesh::EnsureAllGrid() {
+  if (allGridBuilt_) return;
+  std::vector<Box2> boxes;
+  boxes.reserve(allIds_.size());
+  for (int32_t t : allIds_) boxes.push_back(triBox_[t]);
+  allGrid_.Build(boxes, 2.0);
+  allGridBuilt_ = true;
+}
+
 void ViewMesh::TrianglesNear(const Box2& box, std::vector<int32_t>* out) {
   out->clear();
+  EnsureAllGrid();
   allGrid_.Query(box, [&](uint32_t k) {
     const int32_t t = allIds_[k];
     if (triBox_[t].Overlaps(box)) out->push_back(t);
@@ -382,9 +382,8 @@ void ViewMesh::TrianglesNear(const Box2& box, std::vector<int32_t>* out) {
 
 int ViewMesh::CountHidingOnLine(const Point3& a, const Point3& b, double t, const int32_t* exclude, int nExclude) {
   const Point3 p = a + (b - a) * t;
-  Box2 q; q.Add(p.x, p.y);
   int count = 0;
-  hidingGrid_.Query(q, [&](uint32_t k) {
+  hidingGrid_.VisitPoint(p.x, p.y, p.z, [&](uint32_t k) {
     const int32_t tr = hidingIds_[k];
     const Box2& bx = triBox_[tr];
     if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
@@ -409,6 +408,7 @@ int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclu
   Box2 q; q.Add(p.x, p.y);
   int32_t best = -1;
   double bestZ = 0;
+  EnsureAllGrid();
   allGrid_.Query(q, [&](uint32_t k) {
     const int32_t t = allIds_[k];
     const Box2& b = triBox_[t];
@@ -463,7 +463,40 @@ bool ViewMesh::ClipWithDepth(int32_t t, const Point3& a, const Point3& b, double
   return true;
 }
 
+ViewMesh::PlaneSideResult ViewMesh::PlaneSide(int32_t t, const Point3& a, const Point3& b, double lift) const {
+  // The part of the line inside the triangle's bounding box (widened by m).
+  const Box2& bx = triBox_[t];
+  const double m = 1e-9 * sceneSize_;
+  const double lo2[2] = {bx.x0 - m, bx.y0 - m}, hi2[2] = {bx.x1 + m, bx.y1 + m}, o2[2] = {a.x, a.y};
+  const double d2[2] = {b.x - a.x, b.y - a.y};
+  double s0 = 0, s1 = 1;
+  for (int j = 0; j < 2; ++j) {
+    if (d2[j] == 0) { if (o2[j] < lo2[j] || o2[j] > hi2[j]) return kPlaneMiss; continue; }
+    double r0 = (lo2[j] - o2[j]) / d2[j], r1 = (hi2[j] - o2[j]) / d2[j];
+    if (r0 > r1) std::swap(r0, r1);
+    s0 = std::max(s0, r0); s1 = std::min(s1, r1);
+    if (s0 > s1) return kPlaneMiss;
+  }
+  // g at the lifted ends. A clip end the exact code finds is a point of the triangle within rounding
+  // (~1e-15 of the coordinates) of the line's point at the same t, and g is linear along the line, so
+  // beyond the bound M the sign of n.z * (triangle depth - lifted line depth) is -sign(g) there too.
+  const std::array<double, 5>& pl = plane_[t];
+  auto g = [&](double s) {
+    return pl[0] * (a.x + s * d2[0]) + pl[1] * (a.y + s * d2[1]) + pl[2] * (a.z + s * (b.z - a.z) + lift) - pl[3];
+  };
+  const double M = pl[4] * (m + 1e-14 * (coordMax_ + std::fabs(lift)));
+  const double g0 = g(s0), g1 = g(s1);
+  if (g0 > M && g1 > M) return kPlaneFar;
+  if (g0 < -M && g1 < -M) return kPlaneNear;
+  return kPlaneUnknown;
+}
+
 bool ViewMesh::HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const {
+  {
+    // Farther than the lifted line over the whole box part (n.z > 0: depth decreases as g grows): no hiding.
+    const PlaneSideResult ps = PlaneSide(t, a, b, TolFor(t, a, b));
+    if (ps == kPlaneMiss || (ps == kPlaneFar && plane_[t][2] > 0)) return false;
+  }
   double l = 0, h = 1, z0, z1;
   if (!ClipWithDepth(t, a, b, &l, &h, &z0, &z1)) return false;
   const double tol = TolFor(t, a, b);
@@ -507,37 +540,17 @@ bool ViewMesh::ToleranceEvent(const Point3& a, const Point3& b, const int32_t* e
   // tolerance inside its projection lies within the tolerance of the line in screen space: the 3D
   // grid over the hiding triangles finds the candidates, the depth interval decides.
   const Vector3 d = b - a;
-  const double len = Length(d), cs = hidingGrid3_.CellSize();
-  const int n = std::max(1, std::min(4096, static_cast<int>(std::ceil(len / std::max(cs, 1e-300)))));
+  const double m = 1e-9 * sceneSize_;
   bool event = false;
-  hidingGrid3_.Begin();
-  for (int i = 0; i < n && !event; ++i) {
-    const Point3 p = a + d * (static_cast<double>(i) / n), q = a + d * (static_cast<double>(i + 1) / n);
-    Box3 box;
-    box.Add(p.x, p.y, p.z); box.Add(q.x, q.y, q.z);
-    box.Inflate(depthTol_ * 1.0001 + 1e-12 * sceneSize_);
-    hidingGrid3_.Visit(box, [&](uint32_t k) {
+  hidingGrid_.Begin();
+  {
+    hidingGrid_.VisitSegment(a, b, m, depthTol_ - m, depthTol_ + m, [&](uint32_t k) {
       if (event) return;
       const int32_t t = hidingIds_[k];
       if (IsNear(t) || Excluded(triFace_[t], exclude, nExclude)) return;
-      // Float pre-filter (conservative): the part of the line inside the triangle's bounding box,
-      // and the depths there: no event unless the triangle's depth range straddles the line's + tol.
-      const Box2& bx = triBox_[t];
-      const double m = 1e-9 * sceneSize_;
-      double s0 = 0, s1 = 1;
-      const double lo2[2] = {bx.x0 - m, bx.y0 - m}, hi2[2] = {bx.x1 + m, bx.y1 + m}, o2[2] = {a.x, a.y}, d2[2] = {d.x, d.y};
-      for (int j = 0; j < 2; ++j) {
-        if (d2[j] == 0) { if (o2[j] < lo2[j] || o2[j] > hi2[j]) return; continue; }
-        double r0 = (lo2[j] - o2[j]) / d2[j], r1 = (hi2[j] - o2[j]) / d2[j];
-        if (r0 > r1) std::swap(r0, r1);
-        s0 = std::max(s0, r0); s1 = std::min(s1, r1);
-        if (s0 > s1) return;
-      }
-      const double za = a.z + s0 * d.z, zb = a.z + s1 * d.z;
-      const double zl0 = std::min(za, zb) + depthTol_ - m, zl1 = std::max(za, zb) + depthTol_ + m;
-      const double zt0 = std::min(sv_[tri_[t][0]].z, std::min(sv_[tri_[t][1]].z, sv_[tri_[t][2]].z));
-      const double zt1 = std::max(sv_[tri_[t][0]].z, std::max(sv_[tri_[t][1]].z, sv_[tri_[t][2]].z));
-      if (zt0 > zl1 || zt1 < zl0) return;
+      // Float pre-filter (conservative): the plane's side of the lifted line over the part of the
+      // line inside the triangle's box: no event unless the line comes within it there.
+      if (PlaneSide(t, a, b, depthTol_) != kPlaneUnknown) return;
       double lo = 0, hi = 1, z0, z1;
       if (!ClipWithDepth(t, a, b, &lo, &hi, &z0, &z1, true)) return;
       const double d0 = z0 - (a.z + lo * d.z) - depthTol_, d1 = z1 - (a.z + hi * d.z) - depthTol_;
@@ -645,7 +658,7 @@ std::vector<QiPiece> ViewMesh::Sweep(const Point3& a, const Point3& b, const int
   std::vector<Event> events;
   Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
   hidingGrid_.Begin();
-  hidingGrid_.VisitSegment(a.x, a.y, b.x, b.y, 1e-9 * sceneSize_, [&](uint32_t k) {
+  hidingGrid_.VisitSegment(a, b, 1e-9 * sceneSize_, -1e-9 * sceneSize_, 1e300, [&](uint32_t k) {
     const int32_t t = hidingIds_[k];
     if (!triBox_[t].Overlaps(q) || Excluded(triFace_[t], exclude, nExclude)) return;
     double lo, hi;

@@ -19,8 +19,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "appel/depthgrid.h"
 #include "appel/grid2d.h"
-#include "appel/grid3d.h"
 #include "appel/status.h"
 #include "appel/vecmath.h"
 
@@ -178,6 +178,13 @@ class ViewMesh {
     return atEnd ? std::min(depthTol_, kVertexDepthTolerance * zmax) : depthTol_;
   }
   bool ToleranceEvent(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude);
+  /// Conservative float filter before the exact clips (no decision rests on it alone): over the part
+  /// [s0, s1] of the line a-b inside triangle t's bounding box, the sign of g = n.p - w (the plane of
+  /// the counter-clockwise screen triangle, n.z >= 0) at the line lifted `lift` toward the eye, where
+  /// it exceeds its error bound at both ends. kPlaneFar: the plane is farther than the lifted line
+  /// there; kPlaneNear: nearer; kPlaneMiss: the line misses the box; kPlaneUnknown: undecided.
+  enum PlaneSideResult { kPlaneUnknown = 0, kPlaneFar, kPlaneNear, kPlaneMiss };
+  PlaneSideResult PlaneSide(int32_t t, const Point3& a, const Point3& b, double lift) const;
   /// Depth interval of triangle t hiding the line a-b: [lo, hi] within the clip, where it is nearer
   /// the eye than the line by more than the depth tolerance; false if empty.
   bool HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const;
@@ -188,8 +195,13 @@ class ViewMesh {
   std::vector<int32_t> triFace_;
   std::vector<int8_t> hiding_, facing_;
   std::vector<Box2> triBox_;
+  std::vector<std::array<double, 5>> plane_;  // n.x, n.y, n.z, w, |n|_1 per triangle (PlaneSide)
+  double coordMax_ = 0;                       // largest |screen coordinate| of a used vertex
   std::vector<int32_t> hidingIds_, allIds_;
-  Grid2D hidingGrid_, allGrid_, contourGrid_;
+  Grid2D allGrid_, contourGrid_;
+  bool allGridBuilt_ = false;
+  void EnsureAllGrid();
+  DepthGrid hidingGrid_;
   std::vector<ContourEdge> contours_;
   std::vector<int32_t> contourTri_;
   std::vector<int8_t> contourSide_;
@@ -207,7 +219,6 @@ class ViewMesh {
   uint32_t nearEpoch_ = 0;
   std::vector<int32_t> near_;
   std::vector<int64_t> nearEdges_;
-  Grid3D hidingGrid3_;
   double depthTol_ = 0, sceneSize_ = 0;
 };
 

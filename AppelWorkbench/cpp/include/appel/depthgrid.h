@@ -1,0 +1,189 @@
+// Hiding triangles bucketed by the picture-plane cells they overlap, each entry with the depth range the triangle spans there.
+//
+// A query along a line reports only the triangles whose depth range, in a cell the line passes, comes
+// near the line's own depth there: a large tilted face spans a wide depth range over the whole
+// picture but a narrow one per cell, so two comparisons per entry skip it where it is far in front of
+// or behind the line. A float filter only: a reported triangle still goes through the exact tests.
+#pragma once
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "appel/grid2d.h"
+#include "appel/vecmath.h"
+
+namespace appel {
+
+class DepthGrid {
+ public:
+  struct Entry {
+    uint32_t item;
+    float zlo, zhi;  // rounded outward from the double range, margin included
+  };
+
+  /// Buckets the triangles `ids` (screen triangles `tri` over vertices `sv`; `plane` = n.x, n.y, n.z, w
+  /// of each, n.z >= 0 for counter-clockwise ones) into cells of about `perCell` triangles, each
+  /// entry widened in depth by `margin` and in the picture plane by `pad` (rounding).
+  void Build(const std::vector<Point3>& sv, const std::vector<std::array<int32_t, 3>>& tri,
+             const std::vector<int32_t>& ids, const std::vector<std::array<double, 5>>& plane, double margin,
+             double pad, double perCell = 2.0) {
+    const size_t n = ids.size();
+    bounds_ = Box2();
+    for (int32_t t : ids)
+      for (int k = 0; k < 3; ++k) bounds_.Add(sv[tri[t][k]].x, sv[tri[t][k]].y);
+    stamp_.assign(n, 0);
+    epoch_ = 0;
+    entries_.clear();
+    if (n == 0) { nx_ = ny_ = 1; start_.assign(2, 0); return; }
+    bounds_.x0 -= pad; bounds_.y0 -= pad; bounds_.x1 += pad; bounds_.y1 += pad;
+    const double w = std::max(bounds_.x1 - bounds_.x0, 1e-300), h = std::max(bounds_.y1 - bounds_.y0, 1e-300);
+    const double cells = std::max(1.0, std::min(4.0e6, n / perCell));
+    double cs = std::sqrt(w * h / cells);
+    if (!(cs > 0)) cs = std::max(w, h);
+    nx_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(w / cs))));
+    ny_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(h / cs))));
+    sx_ = nx_ / w; sy_ = ny_ / h;
+    std::vector<uint32_t> count(static_cast<size_t>(nx_) * ny_ + 1, 0);
+    for (size_t k = 0; k < n; ++k)
+      ForTriangleCells(sv, tri[ids[k]], plane[ids[k]], margin, pad, false, [&](size_t c, double, double) { ++count[c]; });
+    start_.assign(count.size(), 0);
+    for (size_t c = 1; c < count.size(); ++c) start_[c] = start_[c - 1] + count[c - 1];
+    entries_.resize(start_.back());
+    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+    for (size_t k = 0; k < n; ++k)
+      ForTriangleCells(sv, tri[ids[k]], plane[ids[k]], margin, pad, true, [&](size_t c, double zlo, double zhi) {
+        entries_[fill[c]++] = {static_cast<uint32_t>(k), Down(zlo), Up(zhi)};
+      });
+  }
+
+  /// Starts a query: items reported after this are reported once until the next Begin().
+  void Begin() {
+    if (++epoch_ == 0) { std::fill(stamp_.begin(), stamp_.end(), 0); epoch_ = 1; }
+  }
+
+  /// Calls f(item) once (since Begin) for every triangle whose depth range, in a cell the segment
+  /// a-b passes (widened by `pad`), meets [line depth there + zBelow, line depth there + zAbove].
+  template <typename F>
+  void VisitSegment(const Point3& a, const Point3& b, double pad, double zBelow, double zAbove, F&& f) {
+    if (entries_.empty()) return;
+    const double len = std::max(std::fabs(b.x - a.x) * sx_, std::fabs(b.y - a.y) * sy_);
+    const int n = std::max(1, std::min(1 << 16, static_cast<int>(std::ceil(len))));
+    for (int i = 0; i < n; ++i) {
+      const double s0 = static_cast<double>(i) / n, s1 = static_cast<double>(i + 1) / n;
+      const double x0 = a.x + (b.x - a.x) * s0, y0 = a.y + (b.y - a.y) * s0, z0 = a.z + (b.z - a.z) * s0;
+      const double x1 = a.x + (b.x - a.x) * s1, y1 = a.y + (b.y - a.y) * s1, z1 = a.z + (b.z - a.z) * s1;
+      Box2 q;
+      q.Add(x0, y0); q.Add(x1, y1);
+      q.x0 -= pad; q.y0 -= pad; q.x1 += pad; q.y1 += pad;
+      if (!q.Overlaps(bounds_)) continue;
+      const double zl = std::min(z0, z1) + zBelow, zh = std::max(z0, z1) + zAbove;
+      ForCells(q, [&](size_t c) {
+        for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
+          const Entry& e = entries_[k];
+          if (e.zhi < zl || e.zlo > zh) continue;
+          if (stamp_[e.item] != epoch_) { stamp_[e.item] = epoch_; f(e.item); }
+        }
+      });
+    }
+  }
+
+  /// Calls f(item) once for every triangle listed in the cell of (x, y) whose depth range there
+  /// reaches zmin (a ray count: only triangles that may be in front of a point at depth zmin).
+  template <typename F>
+  void VisitPoint(double x, double y, double zmin, F&& f) const {
+    if (entries_.empty() || x < bounds_.x0 || x > bounds_.x1 || y < bounds_.y0 || y > bounds_.y1) return;
+    const size_t c = static_cast<size_t>(Clamp(static_cast<int>(std::floor((y - bounds_.y0) * sy_)), ny_)) * nx_ +
+                     Clamp(static_cast<int>(std::floor((x - bounds_.x0) * sx_)), nx_);
+    for (uint32_t k = start_[c]; k < start_[c + 1]; ++k)
+      if (entries_[k].zhi >= zmin) f(entries_[k].item);
+  }
+
+ private:
+  static float Down(double v) {
+    float f = static_cast<float>(v);
+    if (static_cast<double>(f) > v) f = std::nextafter(f, -INFINITY);
+    return f;
+  }
+  static float Up(double v) {
+    float f = static_cast<float>(v);
+    if (static_cast<double>(f) < v) f = std::nextafter(f, INFINITY);
+    return f;
+  }
+  static int Clamp(int v, int n) { return v < 0 ? 0 : (v >= n ? n - 1 : v); }
+  int Col(double x) const { return Clamp(static_cast<int>(std::floor((x - bounds_.x0) * sx_)), nx_); }
+  int Row(double y) const { return Clamp(static_cast<int>(std::floor((y - bounds_.y0) * sy_)), ny_); }
+
+  template <typename F>
+  void ForCells(const Box2& b, F&& f) const {
+    const int i0 = Col(b.x0), i1 = Col(b.x1), j0 = Row(b.y0), j1 = Row(b.y1);
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) f(static_cast<size_t>(j) * nx_ + i);
+  }
+
+  /// put(cell, zlo, zhi) for every cell the triangle may overlap (conservative: row by row, the
+  /// triangle's x-range within the row's band, widened by pad), with its depth range over that
+  /// part: the plane at the corners of the part when the plane is not steep, always within the
+  /// range of its vertices' depths; widened by margin. withDepth false: zlo = zhi = 0.
+  template <typename F>
+  void ForTriangleCells(const std::vector<Point3>& sv, const std::array<int32_t, 3>& t, const std::array<double, 5>& pl,
+                        double margin, double pad, bool withDepth, F&& put) const {
+    const Point3* p[3] = {&sv[t[0]], &sv[t[1]], &sv[t[2]]};
+    double by0 = p[0]->y, by1 = p[0]->y, zt0 = p[0]->z, zt1 = p[0]->z, bx0 = p[0]->x, bx1 = p[0]->x;
+    for (int k = 1; k < 3; ++k) {
+      by0 = std::min(by0, p[k]->y); by1 = std::max(by1, p[k]->y);
+      bx0 = std::min(bx0, p[k]->x); bx1 = std::max(bx1, p[k]->x);
+      zt0 = std::min(zt0, p[k]->z); zt1 = std::max(zt1, p[k]->z);
+    }
+    const bool usePlane = withDepth && pl[2] > 0 && std::fabs(pl[0]) + std::fabs(pl[1]) <= 1e5 * pl[2];
+    const int j0 = Row(by0 - pad), j1 = Row(by1 + pad);
+    for (int j = j0; j <= j1; ++j) {
+      const double ylo = std::max(by0, bounds_.y0 + j / sy_) - pad, yhi = std::min(by1, bounds_.y0 + (j + 1) / sy_) + pad;
+      // The triangle's x-range within the band [ylo, yhi]: over each edge's part inside the band.
+      double xlo = 1e300, xhi = -1e300;
+      for (int k = 0; k < 3; ++k) {
+        const Point3 &u = *p[k], &v = *p[(k + 1) % 3];
+        if (std::max(u.y, v.y) < ylo || std::min(u.y, v.y) > yhi) continue;
+        if (u.y == v.y) {
+          xlo = std::min(xlo, std::min(u.x, v.x)); xhi = std::max(xhi, std::max(u.x, v.x));
+          continue;
+        }
+        double sa = (ylo - u.y) / (v.y - u.y), sb = (yhi - u.y) / (v.y - u.y);
+        sa = std::min(1.0, std::max(0.0, sa)); sb = std::min(1.0, std::max(0.0, sb));
+        const double xa = u.x + sa * (v.x - u.x), xb = u.x + sb * (v.x - u.x);
+        xlo = std::min(xlo, std::min(xa, xb)); xhi = std::max(xhi, std::max(xa, xb));
+      }
+      if (xlo > xhi) continue;
+      xlo = std::max(xlo, bx0) - pad; xhi = std::min(xhi, bx1) + pad;
+      const int i0 = Col(xlo), i1 = Col(xhi);
+      for (int i = i0; i <= i1; ++i) {
+        double zlo = 0, zhi = 0;
+        if (withDepth) {
+          zlo = zt0; zhi = zt1;
+          if (usePlane) {
+            const double cx0 = std::max(xlo, bounds_.x0 + i / sx_), cx1 = std::min(xhi, bounds_.x0 + (i + 1) / sx_);
+            double plo = 1e300, phi = -1e300;
+            for (double x : {cx0, cx1})
+              for (double y : {ylo, yhi}) {
+                const double z = (pl[3] - pl[0] * x - pl[1] * y) / pl[2];
+                plo = std::min(plo, z); phi = std::max(phi, z);
+              }
+            zlo = std::max(zlo, plo); zhi = std::min(zhi, phi);
+          }
+          zlo -= margin; zhi += margin;
+        }
+        put(static_cast<size_t>(j) * nx_ + i, zlo, zhi);
+      }
+    }
+  }
+
+  Box2 bounds_;
+  int nx_ = 1, ny_ = 1;
+  double sx_ = 1, sy_ = 1;
+  std::vector<uint32_t> start_, stamp_;
+  std::vector<Entry> entries_;
+  uint32_t epoch_ = 0;
+};
+
+}  // namespace appel
