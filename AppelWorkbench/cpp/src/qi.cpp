@@ -4,19 +4,34 @@
 #include <algorithm>
 #include <cmath>
 
+#include "appel/expansion.h"
 #include "appel/predicates.h"
 
 namespace appel {
 namespace {
 
 /// Orient2d with its float filter inlined (the walk's inner loops call it millions of times): the
-/// determinant in doubles decides when it exceeds Shewchuk's error bound, else the exact predicate.
+/// determinant in doubles decides when it exceeds Shewchuk's error bound, else the exact sign by
+/// error-free expansions (GMP's rationals only outside their safe exponent range).
 inline int Orient2dFast(double ax, double ay, double bx, double by, double cx, double cy) {
+  using namespace expansion;
   const double l = (bx - ax) * (cy - ay), r = (by - ay) * (cx - ax);
   const double det = l - r;
   const double bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
   if (det > bound) return 1;
   if (-det > bound) return -1;
+  // Both products exactly zero with no factor small enough to underflow: a factor of each is an
+  // exactly zero difference (equal coordinates), so the determinant is exactly zero.
+  if (l == 0 && r == 0 && Safe(bx - ax) && Safe(cy - ay) && Safe(by - ay) && Safe(cx - ax)) return 0;
+  {
+    // The same filter pivoted at c (differences of other pairs are often exact where these were not).
+    const double l2 = (ax - cx) * (by - cy), r2 = (ay - cy) * (bx - cx), det2 = l2 - r2;
+    const double bound2 = 3.3306690738754716e-16 * (std::fabs(l2) + std::fabs(r2));
+    if (det2 > bound2) return 1;
+    if (-det2 > bound2) return -1;
+    if (l2 == 0 && r2 == 0 && Safe(ax - cx) && Safe(by - cy) && Safe(ay - cy) && Safe(bx - cx)) return 0;
+  }
+  if (Safe(ax) && Safe(ay) && Safe(bx) && Safe(by) && Safe(cx) && Safe(cy)) return Orient2dSign(ax, ay, bx, by, cx, cy);
   return Orient2d(ax, ay, bx, by, cx, cy);
 }
 
@@ -53,8 +68,8 @@ inline int OrientDisplacedLine(const Point3& a, const Point3& b, const Point3& w
 /// from the endpoint with the smaller vertex id first (callers pass them so), so the walk, the sweep
 /// and the count get the very same number for one triangle edge.
 /// When the two lines are nearly parallel the double cross products cancel; then they are redone in
-/// binary128 (differences and products of doubles are exact there), so t is accurate to ~1e-16 however
-/// flat the crossing.
+/// double-double (differences exact, products to ~2^-104), so t is accurate to ~1e-16 however flat
+/// the crossing.
 inline double CrossT(const Point3& c0, const Point3& c1, const Point3& a, const Point3& b) {
   const double ex = c1.x - c0.x, ey = c1.y - c0.y;
   const double pa = ex * (a.y - c0.y), qa = ey * (a.x - c0.x), pb = ex * (b.y - c0.y), qb = ey * (b.x - c0.x);
@@ -64,7 +79,16 @@ inline double CrossT(const Point3& c0, const Point3& c1, const Point3& a, const 
   if (err <= 1e-13 * (std::fabs(fa) + std::fabs(fb))) {
     const double den = fa - fb;
     t = den != 0 ? fa / den : 0.5;
-  } else {
+  } else if (expansion::Safe(c0.x) && expansion::Safe(c0.y) && expansion::Safe(c1.x) && expansion::Safe(c1.y) &&
+             expansion::Safe(a.x) && expansion::Safe(a.y) && expansion::Safe(b.x) && expansion::Safe(b.y)) {
+    // Double-double: the differences exactly, products and sums to ~2^-104.
+    using namespace expansion;
+    const DD qex = DDFromDiff(c1.x, c0.x), qey = DDFromDiff(c1.y, c0.y);
+    const DD ga = DDAdd(DDMul(qex, DDFromDiff(a.y, c0.y)), DDNeg(DDMul(qey, DDFromDiff(a.x, c0.x))));
+    const DD gb = DDAdd(DDMul(qex, DDFromDiff(b.y, c0.y)), DDNeg(DDMul(qey, DDFromDiff(b.x, c0.x))));
+    const DD den = DDAdd(ga, DDNeg(gb));
+    t = den.hi != 0 ? DDDivToDouble(ga, den) : 0.5;
+  } else {  // coordinates beyond the double-double range (a perspective eye almost on the model)
     using Q = __float128;
     const Q qex = Q(c1.x) - Q(c0.x), qey = Q(c1.y) - Q(c0.y);
     const Q ga = qex * (Q(a.y) - Q(c0.y)) - qey * (Q(a.x) - Q(c0.x));
@@ -91,10 +115,7 @@ inline uint64_t EdgeKey(int32_t u, int32_t v) {
   return (static_cast<uint64_t>(a) << 32) | b;
 }
 
-struct Event {
-  double t;
-  int delta;
-};
+using Event = QiEvent;
 
 }  // namespace
 
@@ -187,21 +208,39 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     if (hiding_[t]) hidingIds_.push_back(static_cast<int32_t>(t));
   }
   allGridBuilt_ = false;  // built on first use (shadows only)
-  // Triangle-edge table: every edge with the triangles on it.
-  std::vector<std::pair<uint64_t, int32_t>> keys;
-  keys.reserve(3 * nt);
-  for (size_t t = 0; t < nt; ++t)
-    for (int k = 0; k < 3; ++k) {
-      const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
-      if (u != w) keys.emplace_back(EdgeKey(u, w), static_cast<int32_t>(t));
+  // Triangle-edge table: every edge with the triangles on it, in (min vertex, max vertex, triangle)
+  // order: bucketed by the smaller vertex (linear), each small bucket sorted by insertion.
+  {
+    std::vector<uint32_t> bstart(nv + 1, 0);
+    for (size_t t = 0; t < nt; ++t)
+      for (int k = 0; k < 3; ++k) {
+        const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
+        if (u != w) ++bstart[std::min(u, w) + 1];
+      }
+    for (size_t i = 0; i < nv; ++i) bstart[i + 1] += bstart[i];
+    std::vector<std::pair<int32_t, int32_t>> items(bstart[nv]);  // (max vertex, triangle)
+    std::vector<uint32_t> fill(bstart.begin(), bstart.end() - 1);
+    for (size_t t = 0; t < nt; ++t)
+      for (int k = 0; k < 3; ++k) {
+        const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
+        if (u != w) items[fill[std::min(u, w)]++] = {std::max(u, w), static_cast<int32_t>(t)};
+      }
+    edgeKey_.clear(); edgeTriStart_.clear(); edgeTri_.clear();
+    edgeTri_.reserve(items.size());
+    for (size_t v = 0; v < nv; ++v) {
+      const uint32_t b0 = bstart[v], b1 = bstart[v + 1];
+      for (uint32_t i = b0 + 1; i < b1; ++i)  // stable: triangles stay in increasing order per edge
+        for (uint32_t j = i; j > b0 && items[j - 1].first > items[j].first; --j) std::swap(items[j - 1], items[j]);
+      for (uint32_t i = b0; i < b1; ++i) {
+        if (i == b0 || items[i].first != items[i - 1].first) {
+          edgeKey_.push_back(EdgeKey(static_cast<int32_t>(v), items[i].first));
+          edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
+        }
+        edgeTri_.push_back(items[i].second);
+      }
     }
-  std::sort(keys.begin(), keys.end());
-  edgeKey_.clear(); edgeTriStart_.clear(); edgeTri_.clear();
-  for (size_t i = 0; i < keys.size(); ++i) {
-    if (i == 0 || keys[i].first != keys[i - 1].first) { edgeKey_.push_back(keys[i].first); edgeTriStart_.push_back(static_cast<uint32_t>(i)); }
-    edgeTri_.push_back(keys[i].second);
+    edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
   }
-  edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
   triEdge_.assign(nt, {-1, -1, -1});
   for (size_t e = 0; e < edgeKey_.size(); ++e)
     for (uint32_t k = edgeTriStart_[e]; k < edgeTriStart_[e + 1]; ++k) {
@@ -566,7 +605,8 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   const Point3 &a = sv_[va], &b = sv_[vb];
   MarkNear(va, vb, exclude, nExclude);
   if (ToleranceEvent(a, b, exclude, nExclude)) return false;
-  std::vector<Event> events;
+  std::vector<Event>& events = walkEvents_;
+  events.clear();
   // Contour lines the line passes behind (Appel 1967), near triangles left to the clip below.
   Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
   auto crossing = [&](int32_t u, int32_t w, const int32_t* tris, uint32_t n, const int8_t* sides) {
@@ -627,8 +667,9 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   int rel0 = 0, rel1 = 0;
   for (int32_t t : near_) {
     // CountHiding at a vertex counts every hiding triangle; the line's count leaves its own faces out.
-    if (InsideDisplaced(t, a.x, a.y) && PlaneDepth(t, a.x, a.y) - a.z > depthTol_) --rel0;
-    if (InsideDisplaced(t, b.x, b.y) && PlaneDepth(t, b.x, b.y) - b.z > depthTol_) ++rel1;
+    // (Depth first: the cheaper test, and a triangle at the line's end is rarely in front of it there.)
+    if (PlaneDepth(t, a.x, a.y) - a.z > depthTol_ && InsideDisplaced(t, a.x, a.y)) --rel0;
+    if (PlaneDepth(t, b.x, b.y) - b.z > depthTol_ && InsideDisplaced(t, b.x, b.y)) ++rel1;
     if (Excluded(triFace_[t], exclude, nExclude)) continue;
     double lo, hi;
     if (!HidingInterval(t, a, b, &lo, &hi)) continue;
@@ -808,7 +849,8 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
   constexpr int kUnknown = -(1 << 30);
   std::vector<int> base(nv, kUnknown);
   std::vector<uint8_t> done(lines.nEdges, 0);
-  std::vector<std::vector<QiPiece>> result(lines.nEdges);
+  std::vector<QiPiece> pool;  // pieces of every walked line, [resStart[e], resStart[e] + resCount[e])
+  std::vector<uint32_t> resStart(lines.nEdges, 0), resCount(lines.nEdges, 0);
   std::vector<int32_t> queue;
   uint64_t pieceCounter = 0;
   std::vector<QiPiece> pieces;
@@ -869,13 +911,18 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
           std::reverse(pieces.begin(), pieces.end());
           for (QiPiece& p : pieces) { const double t0 = 1.0 - p.t1, t1 = 1.0 - p.t0; p.t0 = t0; p.t1 = t1; }
         }
-        result[e] = pieces;
+        resStart[e] = static_cast<uint32_t>(pool.size());
+        resCount[e] = static_cast<uint32_t>(pieces.size());
+        pool.insert(pool.end(), pieces.begin(), pieces.end());
       }
     }
   }
+  r.pieceEdge.reserve(pool.size()); r.pieceQi.reserve(pool.size());
+  r.pieceT.reserve(2 * pool.size()); r.pieceXY.reserve(4 * pool.size());
   for (int32_t e : drawn) {
     const Point3 &a = sv[lines.edges[2 * e]], &b = sv[lines.edges[2 * e + 1]];
-    for (const QiPiece& p : result[e]) {
+    for (uint32_t k = resStart[e]; k < resStart[e] + resCount[e]; ++k) {
+      const QiPiece& p = pool[k];
       r.pieceEdge.push_back(e);
       r.pieceT.push_back(p.t0);
       r.pieceT.push_back(p.t1);

@@ -67,6 +67,12 @@ struct ContourEdge {
   uint32_t triBegin, triEnd;  // range in ViewMesh::contourTri_/contourSide_
 };
 
+/// A change of the count along a walked line: at parameter t, by delta.
+struct QiEvent {
+  double t;
+  int delta;
+};
+
 /// A run of constant QI along a walked line, in the line's parameter t in [0, 1].
 struct QiPiece {
   double t0, t1;
@@ -219,6 +225,7 @@ class ViewMesh {
   uint32_t nearEpoch_ = 0;
   std::vector<int32_t> near_;
   std::vector<int64_t> nearEdges_;
+  std::vector<QiEvent> walkEvents_;  // reused by WalkLine
   double depthTol_ = 0, sceneSize_ = 0;
 };
 
