@@ -339,7 +339,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   nearEpoch_ = 0;
   // Hiding triangles by picture-plane cell with their depth range per cell: the ray counts, the sweep
   // and the search for surfaces within the depth tolerance of a line all query it.
-  hidingGrid_.Build(sv_, tri_, hidingIds_, plane_, 1e-9 * (sceneSize_ + coordMax_), 1e-9 * sceneSize_, 2.0);
+  hidingGrid_.Build(sv_, tri_, hidingIds_, plane_, 1e-9 * (sceneSize_ + coordMax_), 1e-9 * sceneSize_, 1.0);
   return Status::Ok;
 }
 
@@ -696,7 +696,14 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
 }
 
 std::vector<QiPiece> ViewMesh::Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude) {
-  std::vector<Event> events;
+  std::vector<QiPiece> pieces;
+  Sweep(a, b, exclude, nExclude, &pieces);
+  return pieces;
+}
+
+void ViewMesh::Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude, std::vector<QiPiece>* out) {
+  std::vector<Event>& events = sweepEvents_;
+  events.clear();
   Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
   hidingGrid_.Begin();
   hidingGrid_.VisitSegment(a, b, 1e-9 * sceneSize_, -1e-9 * sceneSize_, 1e300, [&](uint32_t k) {
@@ -708,7 +715,8 @@ std::vector<QiPiece> ViewMesh::Sweep(const Point3& a, const Point3& b, const int
     events.push_back({hi, -1});
   });
   std::sort(events.begin(), events.end(), [](const Event& x, const Event& y) { return x.t < y.t || (x.t == y.t && x.delta < y.delta); });
-  std::vector<QiPiece> pieces;
+  std::vector<QiPiece>& pieces = *out;
+  pieces.clear();
   double t0 = 0;
   int qi = 0;
   for (const Event& e : events) {
@@ -723,7 +731,6 @@ std::vector<QiPiece> ViewMesh::Sweep(const Point3& a, const Point3& b, const int
     if (!pieces.empty() && pieces.back().qi == qi) pieces.back().t1 = 1.0;
     else pieces.push_back({t0, 1.0, qi});
   }
-  return pieces;
 }
 
 std::vector<QiPiece> ViewMesh::Walk(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude,
@@ -794,14 +801,17 @@ namespace {
 /// apart at a vertex): the neighbour before takes them (the first run's successor, at t = 0).
 /// Neighbouring runs of one QI become one piece (the sweep may leave several).
 void CleanRuns(std::vector<QiPiece>* pieces) {
-  std::vector<QiPiece> clean;
-  for (const QiPiece& p : *pieces) {
+  // In place: the cleaned runs [0, w) never overtake the one being read.
+  std::vector<QiPiece>& v = *pieces;
+  size_t w = 0;
+  for (size_t r = 0; r < v.size(); ++r) {
+    const QiPiece p = v[r];
     if (!(p.t1 > p.t0)) continue;
-    if (!clean.empty() && (p.t1 - p.t0 < kTinyRun || clean.back().qi == p.qi)) { clean.back().t1 = p.t1; continue; }
-    if (!clean.empty() && clean.back().t1 - clean.back().t0 < kTinyRun) { clean.back().t1 = p.t1; clean.back().qi = p.qi; continue; }
-    clean.push_back(p);
+    if (w > 0 && (p.t1 - p.t0 < kTinyRun || v[w - 1].qi == p.qi)) { v[w - 1].t1 = p.t1; continue; }
+    if (w > 0 && v[w - 1].t1 - v[w - 1].t0 < kTinyRun) { v[w - 1].t1 = p.t1; v[w - 1].qi = p.qi; continue; }
+    v[w++] = p;
   }
-  pieces->swap(clean);
+  v.resize(w);
 }
 
 }  // namespace
@@ -889,13 +899,13 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
             ++r.stats.reseeded;
             dense = true;
             reseed = true;
-            pieces = vm.Sweep(a, b, ex, nex);
+            vm.Sweep(a, b, ex, nex, &pieces);
             CleanRuns(&pieces);
           }
         } else {
           ++r.stats.swept;
           reseed = true;
-          pieces = vm.Sweep(a, b, ex, nex);
+          vm.Sweep(a, b, ex, nex, &pieces);
           CleanRuns(&pieces);
         }
         if (base[y] == kUnknown) {

@@ -65,27 +65,44 @@ class DepthGrid {
 
   /// Calls f(item) once (since Begin) for every triangle whose depth range, in a cell the segment
   /// a-b passes (widened by `pad`), meets [line depth there + zBelow, line depth there + zAbove].
+  /// The cells are visited once each, slab by slab along the segment's major axis.
   template <typename F>
   void VisitSegment(const Point3& a, const Point3& b, double pad, double zBelow, double zAbove, F&& f) {
     if (entries_.empty()) return;
-    const double len = std::max(std::fabs(b.x - a.x) * sx_, std::fabs(b.y - a.y) * sy_);
-    const int n = std::max(1, std::min(1 << 16, static_cast<int>(std::ceil(len))));
-    for (int i = 0; i < n; ++i) {
-      const double s0 = static_cast<double>(i) / n, s1 = static_cast<double>(i + 1) / n;
-      const double x0 = a.x + (b.x - a.x) * s0, y0 = a.y + (b.y - a.y) * s0, z0 = a.z + (b.z - a.z) * s0;
-      const double x1 = a.x + (b.x - a.x) * s1, y1 = a.y + (b.y - a.y) * s1, z1 = a.z + (b.z - a.z) * s1;
-      Box2 q;
-      q.Add(x0, y0); q.Add(x1, y1);
-      q.x0 -= pad; q.y0 -= pad; q.x1 += pad; q.y1 += pad;
-      if (!q.Overlaps(bounds_)) continue;
-      const double zl = std::min(z0, z1) + zBelow, zh = std::max(z0, z1) + zAbove;
-      ForCells(q, [&](size_t c) {
-        for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
+    const bool byX = std::fabs(b.x - a.x) * sx_ >= std::fabs(b.y - a.y) * sy_;
+    // u: the major axis, v: the minor one.
+    const double au = byX ? a.x : a.y, bu = byX ? b.x : b.y, av = byX ? a.y : a.x, bv = byX ? b.y : b.x;
+    const double du = bu - au, dv = bv - av, dz = b.z - a.z;
+    const double u0 = std::min(au, bu) - pad, u1 = std::max(au, bu) + pad;
+    const double origU = byX ? bounds_.x0 : bounds_.y0, scaleU = byX ? sx_ : sy_;
+    const int nU = byX ? nx_ : ny_;
+    if (u1 < origU || u0 > (byX ? bounds_.x1 : bounds_.y1)) return;
+    const int c0 = Clamp(static_cast<int>(std::floor((u0 - origU) * scaleU)), nU);
+    const int c1 = Clamp(static_cast<int>(std::floor((u1 - origU) * scaleU)), nU);
+    for (int c = c0; c <= c1; ++c) {
+      // The part of the segment inside this slab (the first and last slabs reach to the ends).
+      double s0 = 0, s1 = 1;
+      if (du != 0) {
+        const double lo = c == c0 ? u0 : origU + c / scaleU, hi = c == c1 ? u1 : origU + (c + 1) / scaleU;
+        double r0 = (lo - au) / du, r1 = (hi - au) / du;
+        if (r0 > r1) std::swap(r0, r1);
+        s0 = std::max(0.0, r0); s1 = std::min(1.0, r1);
+        if (s0 > s1) continue;
+      }
+      const double va = av + s0 * dv, vb = av + s1 * dv, za = a.z + s0 * dz, zb = a.z + s1 * dz;
+      const double zl = std::min(za, zb) + zBelow, zh = std::max(za, zb) + zAbove;
+      const double vlo = std::min(va, vb) - pad, vhi = std::max(va, vb) + pad;
+      int r0, r1;
+      if (byX) { r0 = Row(vlo); r1 = Row(vhi); if (vhi < bounds_.y0 || vlo > bounds_.y1) continue; }
+      else { r0 = Col(vlo); r1 = Col(vhi); if (vhi < bounds_.x0 || vlo > bounds_.x1) continue; }
+      for (int r = r0; r <= r1; ++r) {
+        const size_t cell = byX ? static_cast<size_t>(r) * nx_ + c : static_cast<size_t>(c) * nx_ + r;
+        for (uint32_t k = start_[cell]; k < start_[cell + 1]; ++k) {
           const Entry& e = entries_[k];
           if (e.zhi < zl || e.zlo > zh) continue;
           if (stamp_[e.item] != epoch_) { stamp_[e.item] = epoch_; f(e.item); }
         }
-      });
+      }
     }
   }
 
@@ -101,14 +118,16 @@ class DepthGrid {
   }
 
  private:
+  // Outward rounding to float: one step of the float grid away where the nearest float is inside
+  // (a relative step of 2^-23 plus the smallest normal covers it, infinities stay).
   static float Down(double v) {
     float f = static_cast<float>(v);
-    if (static_cast<double>(f) > v) f = std::nextafter(f, -INFINITY);
+    if (static_cast<double>(f) > v) f = static_cast<float>(static_cast<double>(f) - std::fabs(static_cast<double>(f)) * 0x1p-22 - 0x1p-126);
     return f;
   }
   static float Up(double v) {
     float f = static_cast<float>(v);
-    if (static_cast<double>(f) < v) f = std::nextafter(f, INFINITY);
+    if (static_cast<double>(f) < v) f = static_cast<float>(static_cast<double>(f) + std::fabs(static_cast<double>(f)) * 0x1p-22 + 0x1p-126);
     return f;
   }
   static int Clamp(int v, int n) { return v < 0 ? 0 : (v >= n ? n - 1 : v); }

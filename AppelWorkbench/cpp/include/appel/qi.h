@@ -116,6 +116,8 @@ class ViewMesh {
   /// triangle hides the parameter interval where the line is inside its projection and behind it, so
   /// lines that pierce or touch surfaces (assemblies) come out right. The fallback when a check fails.
   std::vector<QiPiece> Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude);
+  /// Sweep into *out (buffers reused across calls).
+  void Sweep(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude, std::vector<QiPiece>* out);
 
   /// Parameter interval [lo, hi] of p(t) = a + t (b - a) inside the projection of triangle t (the tie rule).
   bool ClipToTriangle(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const;
@@ -225,7 +227,7 @@ class ViewMesh {
   uint32_t nearEpoch_ = 0;
   std::vector<int32_t> near_;
   std::vector<int64_t> nearEdges_;
-  std::vector<QiEvent> walkEvents_;  // reused by WalkLine
+  std::vector<QiEvent> walkEvents_, sweepEvents_;  // reused by WalkLine and Sweep
   double depthTol_ = 0, sceneSize_ = 0;
 };
 
