@@ -155,26 +155,39 @@ class DepthGrid {
       bx0 = std::min(bx0, p[k]->x); bx1 = std::max(bx1, p[k]->x);
       zt0 = std::min(zt0, p[k]->z); zt1 = std::max(zt1, p[k]->z);
     }
+    // The plane as z = al x + be y + ga (when not steep: its rounding stays far below the margin).
     const bool usePlane = withDepth && pl[2] > 0 && std::fabs(pl[0]) + std::fabs(pl[1]) <= 1e5 * pl[2];
+    const double al = usePlane ? -pl[0] / pl[2] : 0, be = usePlane ? -pl[1] / pl[2] : 0, ga = usePlane ? pl[3] / pl[2] : 0;
+    // Each edge as x(y) = x0 + (clamp(y) - y0) * slope over its y-range (horizontal edges: their x-range).
+    double ey0[3], ey1[3], ex0[3], ey0u[3], slope[3], hx0[3], hx1[3];
+    bool horiz[3];
+    for (int k = 0; k < 3; ++k) {
+      const Point3 &u = *p[k], &v = *p[(k + 1) % 3];
+      ey0[k] = std::min(u.y, v.y); ey1[k] = std::max(u.y, v.y);
+      horiz[k] = u.y == v.y;
+      ex0[k] = u.x; ey0u[k] = u.y;
+      slope[k] = horiz[k] ? 0 : (v.x - u.x) / (v.y - u.y);
+      hx0[k] = std::min(u.x, v.x); hx1[k] = std::max(u.x, v.x);
+    }
     const int j0 = Row(by0 - pad), j1 = Row(by1 + pad);
     for (int j = j0; j <= j1; ++j) {
       const double ylo = std::max(by0, bounds_.y0 + j / sy_) - pad, yhi = std::min(by1, bounds_.y0 + (j + 1) / sy_) + pad;
-      // The triangle's x-range within the band [ylo, yhi]: over each edge's part inside the band.
-      double xlo = 1e300, xhi = -1e300;
-      for (int k = 0; k < 3; ++k) {
-        const Point3 &u = *p[k], &v = *p[(k + 1) % 3];
-        if (std::max(u.y, v.y) < ylo || std::min(u.y, v.y) > yhi) continue;
-        if (u.y == v.y) {
-          xlo = std::min(xlo, std::min(u.x, v.x)); xhi = std::max(xhi, std::max(u.x, v.x));
-          continue;
+      double xlo = bx0, xhi = bx1;
+      if (j0 != j1) {
+        // The triangle's x-range within the band [ylo, yhi]: over each edge's part inside the band.
+        xlo = 1e300; xhi = -1e300;
+        for (int k = 0; k < 3; ++k) {
+          if (ey1[k] < ylo || ey0[k] > yhi) continue;
+          if (horiz[k]) { xlo = std::min(xlo, hx0[k]); xhi = std::max(xhi, hx1[k]); continue; }
+          const double ya = std::min(ey1[k], std::max(ey0[k], ylo)), yb = std::min(ey1[k], std::max(ey0[k], yhi));
+          const double xa = ex0[k] + (ya - ey0u[k]) * slope[k], xb = ex0[k] + (yb - ey0u[k]) * slope[k];
+          xlo = std::min(xlo, std::min(xa, xb)); xhi = std::max(xhi, std::max(xa, xb));
         }
-        double sa = (ylo - u.y) / (v.y - u.y), sb = (yhi - u.y) / (v.y - u.y);
-        sa = std::min(1.0, std::max(0.0, sa)); sb = std::min(1.0, std::max(0.0, sb));
-        const double xa = u.x + sa * (v.x - u.x), xb = u.x + sb * (v.x - u.x);
-        xlo = std::min(xlo, std::min(xa, xb)); xhi = std::max(xhi, std::max(xa, xb));
+        if (xlo > xhi) continue;
+        // Rounding of the interpolation: never narrower than the exact range by more than the pad.
+        xlo = std::max(xlo, bx0); xhi = std::min(xhi, bx1);
       }
-      if (xlo > xhi) continue;
-      xlo = std::max(xlo, bx0) - pad; xhi = std::min(xhi, bx1) + pad;
+      xlo -= pad; xhi += pad;
       const int i0 = Col(xlo), i1 = Col(xhi);
       for (int i = i0; i <= i1; ++i) {
         double zlo = 0, zhi = 0;
@@ -182,13 +195,9 @@ class DepthGrid {
           zlo = zt0; zhi = zt1;
           if (usePlane) {
             const double cx0 = std::max(xlo, bounds_.x0 + i / sx_), cx1 = std::min(xhi, bounds_.x0 + (i + 1) / sx_);
-            double plo = 1e300, phi = -1e300;
-            for (double x : {cx0, cx1})
-              for (double y : {ylo, yhi}) {
-                const double z = (pl[3] - pl[0] * x - pl[1] * y) / pl[2];
-                plo = std::min(plo, z); phi = std::max(phi, z);
-              }
-            zlo = std::max(zlo, plo); zhi = std::min(zhi, phi);
+            const double ax0 = al * cx0, ax1 = al * cx1, by0v = be * ylo, by1v = be * yhi;
+            zlo = std::max(zlo, ga + std::min(ax0, ax1) + std::min(by0v, by1v));
+            zhi = std::min(zhi, ga + std::max(ax0, ax1) + std::max(by0v, by1v));
           }
           zlo -= margin; zhi += margin;
         }
