@@ -204,6 +204,7 @@ nb::dict QiStatsDict(const appel::QiStats& s) {
   d["crossings"] = s.crossings; d["pieces"] = s.pieces; d["checked"] = s.checked;
   d["disagreements"] = s.disagreements; d["reseeded"] = s.reseeded;
   d["swept"] = s.swept; d["networks"] = s.networks; d["seeds"] = s.seeds;
+  d["tolerance_lines"] = s.toleranceLines;
   return d;
 }
 

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "appel/expansion.h"
 #include "appel/predicates.h"
@@ -182,6 +183,8 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   plane_.resize(nt);
   hidingIds_.clear();
   allIds_.clear();
+  hidingIds_.reserve(nt);
+  allIds_.reserve(nt);
   for (size_t t = 0; t < nt; ++t) {
     std::array<int32_t, 3> v = {mesh.triangles[3 * t], mesh.triangles[3 * t + 1], mesh.triangles[3 * t + 2]};
     const int32_t f = mesh.triFace[t];
@@ -218,13 +221,14 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
         if (u != w) ++bstart[std::min(u, w) + 1];
       }
     for (size_t i = 0; i < nv; ++i) bstart[i + 1] += bstart[i];
-    std::vector<std::pair<int32_t, int32_t>> items(bstart[nv]);  // (max vertex, triangle)
+    std::vector<std::pair<int32_t, int32_t>> items(bstart[nv]);  // (max vertex, 3 * triangle + its edge)
     std::vector<uint32_t> fill(bstart.begin(), bstart.end() - 1);
     for (size_t t = 0; t < nt; ++t)
       for (int k = 0; k < 3; ++k) {
         const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
-        if (u != w) items[fill[std::min(u, w)]++] = {std::max(u, w), static_cast<int32_t>(t)};
+        if (u != w) items[fill[std::min(u, w)]++] = {std::max(u, w), static_cast<int32_t>(3 * t + k)};
       }
+    triEdge_.assign(nt, {-1, -1, -1});
     edgeKey_.clear(); edgeTriStart_.clear(); edgeTri_.clear();
     edgeTri_.reserve(items.size());
     for (size_t v = 0; v < nv; ++v) {
@@ -236,23 +240,15 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
           edgeKey_.push_back(EdgeKey(static_cast<int32_t>(v), items[i].first));
           edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
         }
-        edgeTri_.push_back(items[i].second);
+        edgeTri_.push_back(items[i].second / 3);
+        triEdge_[items[i].second / 3][items[i].second % 3] = static_cast<int32_t>(edgeKey_.size() - 1);
       }
     }
     edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
   }
-  triEdge_.assign(nt, {-1, -1, -1});
-  for (size_t e = 0; e < edgeKey_.size(); ++e)
-    for (uint32_t k = edgeTriStart_[e]; k < edgeTriStart_[e + 1]; ++k) {
-      const int32_t t = edgeTri_[k];
-      const int32_t u = static_cast<int32_t>(edgeKey_[e] >> 32), w = static_cast<int32_t>(edgeKey_[e] & 0xffffffffu);
-      for (int j = 0; j < 3; ++j) {
-        const int32_t p0 = tri_[t][j], p1 = tri_[t][(j + 1) % 3];
-        if ((p0 == u && p1 == w) || (p0 == w && p1 == u)) triEdge_[t][j] = static_cast<int32_t>(e);
-      }
-    }
   // Contour lines (Appel 1967): edges where the hiding triangles on the two sides differ in number.
   contours_.clear(); contourTri_.clear(); contourSide_.clear();
+  edgeContour_.assign(edgeKey_.size(), 0);
   std::vector<Box2> cbox;
   for (size_t e = 0; e < edgeKey_.size(); ++e) {
     const int32_t u = static_cast<int32_t>(edgeKey_[e] >> 32), v = static_cast<int32_t>(edgeKey_[e] & 0xffffffffu);
@@ -273,6 +269,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     }
     if (weight == 0) { contourTri_.resize(begin); contourSide_.resize(begin); continue; }
     contours_.push_back({u, v, begin, static_cast<uint32_t>(contourTri_.size())});
+    edgeContour_[e] = 1;
     Box2 b2; b2.Add(a.x, a.y); b2.Add(b.x, b.y);
     cbox.push_back(b2);
   }
@@ -286,8 +283,6 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   for (size_t i = 0; i < nv; ++i)
     if (used[i]) coordMax_ = std::max(coordMax_, std::max(std::fabs(sv_[i].x), std::max(std::fabs(sv_[i].y), std::fabs(sv_[i].z))));
   depthTol_ = depthTolerance >= 0 ? depthTolerance : kDepthTolerance * diag;
-  edgeContour_.assign(edgeKey_.size(), 0);
-  for (const ContourEdge& c : contours_) edgeContour_[EdgeKeyIndex(c.v0, c.v1)] = 1;
   // Hiding triangles per vertex; vertices at one screen position (unwelded duplicates) grouped.
   vertTriStart_.assign(nv + 1, 0);
   for (int32_t t : hidingIds_) for (int k = 0; k < 3; ++k) ++vertTriStart_[tri_[t][k] + 1];
@@ -297,24 +292,36 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     std::vector<uint32_t> fill(vertTriStart_.begin(), vertTriStart_.end() - 1);
     for (int32_t t : hidingIds_) for (int k = 0; k < 3; ++k) vertTri_[fill[tri_[t][k]]++] = t;
   }
-  groupVerts_.resize(nv);
-  for (size_t i = 0; i < nv; ++i) groupVerts_[i] = static_cast<int32_t>(i);
-  std::sort(groupVerts_.begin(), groupVerts_.end(), [&](int32_t p, int32_t q) {
-    const Point3 &u = sv_[p], &w = sv_[q];
-    if (u.x != w.x) return u.x < w.x;
-    if (u.y != w.y) return u.y < w.y;
-    if (u.z != w.z) return u.z < w.z;
-    return p < q;
-  });
-  posGroup_.assign(nv, 0);
-  groupStart_.clear();
-  for (size_t i = 0; i < nv; ++i) {
-    const Point3 &u = sv_[groupVerts_[i]];
-    if (i == 0 || !(u.x == sv_[groupVerts_[i - 1]].x && u.y == sv_[groupVerts_[i - 1]].y && u.z == sv_[groupVerts_[i - 1]].z))
-      groupStart_.push_back(static_cast<uint32_t>(i));
-    posGroup_[groupVerts_[i]] = static_cast<int32_t>(groupStart_.size() - 1);
+  // Groups by exact screen position in one hashing pass (first-seen order), vertices ascending in each.
+  {
+    size_t cap = 16;
+    while (cap < 2 * nv) cap <<= 1;
+    std::vector<int32_t> slot(cap, -1);  // a vertex of the group at that position
+    std::vector<int32_t> groupOfVertex(nv);
+    std::vector<uint32_t> count;
+    auto bits = [](double v) { v += 0.0; uint64_t u; std::memcpy(&u, &v, sizeof u); return u; };
+    for (size_t i = 0; i < nv; ++i) {
+      const Point3& p = sv_[i];
+      uint64_t h = bits(p.x) * 0x9E3779B97F4A7C15ull ^ (bits(p.y) + 0x632BE59BD9B4E019ull) * 0xC2B2AE3D27D4EB4Full ^
+                   bits(p.z) * 0x165667B19E3779F9ull;
+      h ^= h >> 29;
+      size_t k = h & (cap - 1);
+      while (slot[k] >= 0) {
+        const Point3& q = sv_[slot[k]];
+        if (q.x == p.x && q.y == p.y && q.z == p.z) break;
+        k = (k + 1) & (cap - 1);
+      }
+      if (slot[k] < 0) { slot[k] = static_cast<int32_t>(i); groupOfVertex[i] = static_cast<int32_t>(count.size()); count.push_back(0); }
+      else groupOfVertex[i] = groupOfVertex[slot[k]];
+      ++count[groupOfVertex[i]];
+    }
+    groupStart_.assign(count.size() + 1, 0);
+    for (size_t g = 0; g < count.size(); ++g) groupStart_[g + 1] = groupStart_[g] + count[g];
+    std::vector<uint32_t> fill(groupStart_.begin(), groupStart_.end() - 1);
+    groupVerts_.resize(nv);
+    for (size_t i = 0; i < nv; ++i) groupVerts_[fill[groupOfVertex[i]]++] = static_cast<int32_t>(i);
+    posGroup_.swap(groupOfVertex);
   }
-  groupStart_.push_back(static_cast<uint32_t>(nv));
   // A face whose triangles do not all project with one orientation is seen (almost) edge-on: only
   // then can a line on it cross, in the picture, the border between it and another hiding face.
   faceFolded_.assign(mesh.nFaces, 0);
@@ -503,15 +510,22 @@ bool ViewMesh::ClipWithDepth(int32_t t, const Point3& a, const Point3& b, double
 }
 
 ViewMesh::PlaneSideResult ViewMesh::PlaneSide(int32_t t, const Point3& a, const Point3& b, double lift) const {
-  // The part of the line inside the triangle's bounding box (widened by m).
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  return PlaneSide(t, a, b, lift, dx != 0 ? 1 / dx : 0, dy != 0 ? 1 / dy : 0);
+}
+
+ViewMesh::PlaneSideResult ViewMesh::PlaneSide(int32_t t, const Point3& a, const Point3& b, double lift, double invDx,
+                                              double invDy) const {
+  // The part of the line inside the triangle's bounding box (widened by m; the reciprocals' rounding
+  // moves its ends by ~1e-16 of the line, far less than m).
   const Box2& bx = triBox_[t];
   const double m = 1e-9 * sceneSize_;
   const double lo2[2] = {bx.x0 - m, bx.y0 - m}, hi2[2] = {bx.x1 + m, bx.y1 + m}, o2[2] = {a.x, a.y};
-  const double d2[2] = {b.x - a.x, b.y - a.y};
+  const double d2[2] = {b.x - a.x, b.y - a.y}, inv[2] = {invDx, invDy};
   double s0 = 0, s1 = 1;
   for (int j = 0; j < 2; ++j) {
     if (d2[j] == 0) { if (o2[j] < lo2[j] || o2[j] > hi2[j]) return kPlaneMiss; continue; }
-    double r0 = (lo2[j] - o2[j]) / d2[j], r1 = (hi2[j] - o2[j]) / d2[j];
+    double r0 = (lo2[j] - o2[j]) * inv[j], r1 = (hi2[j] - o2[j]) * inv[j];
     if (r0 > r1) std::swap(r0, r1);
     s0 = std::max(s0, r0); s1 = std::min(s1, r1);
     if (s0 > s1) return kPlaneMiss;
@@ -530,10 +544,11 @@ ViewMesh::PlaneSideResult ViewMesh::PlaneSide(int32_t t, const Point3& a, const 
   return kPlaneUnknown;
 }
 
-bool ViewMesh::HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const {
-  {
+bool ViewMesh::HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi, bool filter) const {
+  if (filter) {
     // Farther than the lifted line over the whole box part (n.z > 0: depth decreases as g grows): no hiding.
-    const PlaneSideResult ps = PlaneSide(t, a, b, TolFor(t, a, b));
+    const double dx = b.x - a.x, dy = b.y - a.y;
+    const PlaneSideResult ps = PlaneSide(t, a, b, TolFor(t, a, b), dx != 0 ? 1 / dx : 0, dy != 0 ? 1 / dy : 0);
     if (ps == kPlaneMiss || (ps == kPlaneFar && plane_[t][2] > 0)) return false;
   }
   double l = 0, h = 1, z0, z1;
@@ -546,6 +561,19 @@ bool ViewMesh::HidingInterval(int32_t t, const Point3& a, const Point3& b, doubl
   if (!(l < h)) return false;
   *lo = l; *hi = h;
   return true;
+}
+
+bool ViewMesh::LeavesOutside(int32_t t, const Point3& p, const Point3& q) const {
+  const std::array<int32_t, 3>& v = tri_[t];
+  for (int k = 0; k < 3; ++k) {
+    const Point3& c = sv_[v[k]];
+    if (c.x != p.x || c.y != p.y) continue;
+    // Counter-clockwise: inside is left of c -> next and left of prev -> c. q strictly right of
+    // either edge line (which passes exactly through p): the clip finds the crossing at p itself.
+    const Point3 &next = sv_[v[(k + 1) % 3]], &prev = sv_[v[(k + 2) % 3]];
+    return Orient2dFast(c.x, c.y, next.x, next.y, q.x, q.y) < 0 || Orient2dFast(prev.x, prev.y, c.x, c.y, q.x, q.y) < 0;
+  }
+  return false;
 }
 
 void ViewMesh::MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExclude) {
@@ -574,29 +602,42 @@ void ViewMesh::MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   }
 }
 
-bool ViewMesh::ToleranceEvent(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude) {
+int ViewMesh::ToleranceEvents(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude) {
   // A hiding triangle (not near, not carrying the line) whose depth relative to the line crosses the
-  // tolerance inside its projection lies within the tolerance of the line in screen space: the 3D
-  // grid over the hiding triangles finds the candidates, the depth interval decides.
+  // tolerance inside its projection lies within the tolerance of the line in screen space: the depth
+  // grid over the hiding triangles finds the candidates, the depth interval decides. Each one found
+  // joins the near set: clipped exactly, its edges with far triangles walked as crossings.
   const Vector3 d = b - a;
   const double m = 1e-9 * sceneSize_;
-  bool event = false;
+  const double invDx = d.x != 0 ? 1 / d.x : 0, invDy = d.y != 0 ? 1 / d.y : 0;
+  int events = 0;
   hidingGrid_.Begin();
   {
     hidingGrid_.VisitSegment(a, b, m, depthTol_ - m, depthTol_ + m, [&](uint32_t k) {
-      if (event) return;
       const int32_t t = hidingIds_[k];
       if (IsNear(t) || Excluded(triFace_[t], exclude, nExclude)) return;
       // Float pre-filter (conservative): the plane's side of the lifted line over the part of the
       // line inside the triangle's box: no event unless the line comes within it there.
-      if (PlaneSide(t, a, b, depthTol_) != kPlaneUnknown) return;
+      {
+        // First the plane at the line's own ends (no clip): most candidates are decided there.
+        const std::array<double, 5>& pl = plane_[t];
+        const double M = pl[4] * (m + 1e-14 * (coordMax_ + depthTol_));
+        const double g0 = pl[0] * a.x + pl[1] * a.y + pl[2] * (a.z + depthTol_) - pl[3];
+        const double g1 = pl[0] * b.x + pl[1] * b.y + pl[2] * (b.z + depthTol_) - pl[3];
+        if ((g0 > M && g1 > M) || (g0 < -M && g1 < -M)) return;
+      }
+      if (PlaneSide(t, a, b, depthTol_, invDx, invDy) != kPlaneUnknown) return;
       double lo = 0, hi = 1, z0, z1;
       if (!ClipWithDepth(t, a, b, &lo, &hi, &z0, &z1, true)) return;
       const double d0 = z0 - (a.z + lo * d.z) - depthTol_, d1 = z1 - (a.z + hi * d.z) - depthTol_;
-      if ((d0 > 0) != (d1 > 0)) event = true;
+      if ((d0 > 0) != (d1 > 0)) {
+        ++events;
+        nearMark_[t] = nearEpoch_;
+        near_.push_back(t);
+      }
     });
   }
-  return event;
+  return events;
 }
 
 bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExclude, std::vector<QiPiece>* pieces,
@@ -604,13 +645,20 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   pieces->clear();
   const Point3 &a = sv_[va], &b = sv_[vb];
   MarkNear(va, vb, exclude, nExclude);
-  if (ToleranceEvent(a, b, exclude, nExclude)) return false;
+  // Surfaces within the depth tolerance of the line inside their projection (touching or piercing
+  // parts): contours cannot see where they start hiding it, so they are clipped like the near ones.
+  if (ToleranceEvents(a, b, exclude, nExclude) > 0 && stats) ++stats->toleranceLines;
   std::vector<Event>& events = walkEvents_;
   events.clear();
   // Contour lines the line passes behind (Appel 1967), near triangles left to the clip below.
   Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
   auto crossing = [&](int32_t u, int32_t w, const int32_t* tris, uint32_t n, const int8_t* sides) {
     const Point3 &c0 = sv_[u], &c1 = sv_[w];
+    // Nowhere nearer than the line by the tolerance (the interpolated depths below stay within their
+    // ends' range up to rounding): the depth test further down would reject it.
+    if (std::max(c0.z, c1.z) - std::min(a.z, b.z) <
+        depthTol_ - 4e-16 * (std::fabs(c0.z) + std::fabs(c1.z) + std::fabs(a.z) + std::fabs(b.z)))
+      return;
     const int oa = OrientDisplacedPoint(c0, c1, a.x, a.y), ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
     if (oa == ob) return;
     if (OrientDisplacedLine(a, b, c0) == OrientDisplacedLine(a, b, c1)) return;
@@ -671,8 +719,9 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
     if (PlaneDepth(t, a.x, a.y) - a.z > depthTol_ && InsideDisplaced(t, a.x, a.y)) --rel0;
     if (PlaneDepth(t, b.x, b.y) - b.z > depthTol_ && InsideDisplaced(t, b.x, b.y)) ++rel1;
     if (Excluded(triFace_[t], exclude, nExclude)) continue;
+    if (LeavesOutside(t, a, b) || LeavesOutside(t, b, a)) continue;
     double lo, hi;
-    if (!HidingInterval(t, a, b, &lo, &hi)) continue;
+    if (!HidingInterval(t, a, b, &lo, &hi, /*filter=*/false)) continue;  // it meets the line's end: no filter decides
     events.push_back({lo, +1});
     events.push_back({hi, -1});
   }

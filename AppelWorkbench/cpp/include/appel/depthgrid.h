@@ -45,17 +45,19 @@ class DepthGrid {
     nx_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(w / cs))));
     ny_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(h / cs))));
     sx_ = nx_ / w; sy_ = ny_ / h;
-    std::vector<uint32_t> count(static_cast<size_t>(nx_) * ny_ + 1, 0);
-    for (size_t k = 0; k < n; ++k)
-      ForTriangleCells(sv, tri[ids[k]], plane[ids[k]], margin, pad, false, [&](size_t c, double, double) { ++count[c]; });
-    start_.assign(count.size(), 0);
-    for (size_t c = 1; c < count.size(); ++c) start_[c] = start_[c - 1] + count[c - 1];
-    entries_.resize(start_.back());
-    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+    // One geometric pass into (cell, entry) pairs, then a counting sort by cell.
+    std::vector<std::pair<uint32_t, Entry>> raw;
+    raw.reserve(4 * n);
     for (size_t k = 0; k < n; ++k)
       ForTriangleCells(sv, tri[ids[k]], plane[ids[k]], margin, pad, true, [&](size_t c, double zlo, double zhi) {
-        entries_[fill[c]++] = {static_cast<uint32_t>(k), Down(zlo), Up(zhi)};
+        raw.push_back({static_cast<uint32_t>(c), Entry{static_cast<uint32_t>(k), Down(zlo), Up(zhi)}});
       });
+    start_.assign(static_cast<size_t>(nx_) * ny_ + 1, 0);
+    for (const auto& r : raw) ++start_[r.first + 1];
+    for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    entries_.resize(raw.size());
+    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+    for (const auto& r : raw) entries_[fill[r.first]++] = r.second;
   }
 
   /// Starts a query: items reported after this are reported once until the next Begin().
@@ -77,8 +79,7 @@ class DepthGrid {
     const double origU = byX ? bounds_.x0 : bounds_.y0, scaleU = byX ? sx_ : sy_;
     const int nU = byX ? nx_ : ny_;
     if (u1 < origU || u0 > (byX ? bounds_.x1 : bounds_.y1)) return;
-    const int c0 = Clamp(static_cast<int>(std::floor((u0 - origU) * scaleU)), nU);
-    const int c1 = Clamp(static_cast<int>(std::floor((u1 - origU) * scaleU)), nU);
+    const int c0 = CellOf((u0 - origU) * scaleU, nU), c1 = CellOf((u1 - origU) * scaleU, nU);
     for (int c = c0; c <= c1; ++c) {
       // The part of the segment inside this slab (the first and last slabs reach to the ends).
       double s0 = 0, s1 = 1;
@@ -111,8 +112,7 @@ class DepthGrid {
   template <typename F>
   void VisitPoint(double x, double y, double zmin, F&& f) const {
     if (entries_.empty() || x < bounds_.x0 || x > bounds_.x1 || y < bounds_.y0 || y > bounds_.y1) return;
-    const size_t c = static_cast<size_t>(Clamp(static_cast<int>(std::floor((y - bounds_.y0) * sy_)), ny_)) * nx_ +
-                     Clamp(static_cast<int>(std::floor((x - bounds_.x0) * sx_)), nx_);
+    const size_t c = static_cast<size_t>(Row(y)) * nx_ + Col(x);
     for (uint32_t k = start_[c]; k < start_[c + 1]; ++k)
       if (entries_[k].zhi >= zmin) f(entries_[k].item);
   }
@@ -130,9 +130,13 @@ class DepthGrid {
     if (static_cast<double>(f) < v) f = static_cast<float>(static_cast<double>(f) + std::fabs(static_cast<double>(f)) * 0x1p-22 + 0x1p-126);
     return f;
   }
-  static int Clamp(int v, int n) { return v < 0 ? 0 : (v >= n ? n - 1 : v); }
-  int Col(double x) const { return Clamp(static_cast<int>(std::floor((x - bounds_.x0) * sx_)), nx_); }
-  int Row(double y) const { return Clamp(static_cast<int>(std::floor((y - bounds_.y0) * sy_)), ny_); }
+  /// floor(v) clamped to [0, n - 1] (NaN to 0), without a floor call.
+  static int CellOf(double v, int n) {
+    if (!(v >= 0)) return 0;
+    return v >= n ? n - 1 : static_cast<int>(v);
+  }
+  int Col(double x) const { return CellOf((x - bounds_.x0) * sx_, nx_); }
+  int Row(double y) const { return CellOf((y - bounds_.y0) * sy_, ny_); }
 
   template <typename F>
   void ForCells(const Box2& b, F&& f) const {

@@ -57,26 +57,45 @@ class Grid2D {
     if (++epoch_ == 0) { std::fill(stamp_.begin(), stamp_.end(), 0); epoch_ = 1; }
   }
   /// Calls f(item) once (since Begin) for every item in the cells the segment (x0,y0)-(x1,y1) passes
-  /// through, widened by `pad`: the segment is cut into cell-sized pieces, so a long diagonal line
-  /// visits a band of cells rather than its whole bounding box.
+  /// through, widened by `pad`: slab by slab along its major axis, each cell visited once, so a long
+  /// diagonal line visits a band of cells rather than its whole bounding box.
   template <typename F>
   void VisitSegment(double x0, double y0, double x1, double y1, double pad, F&& f) {
     if (items_.empty()) return;
-    const double len = std::max(std::fabs(x1 - x0) * sx_, std::fabs(y1 - y0) * sy_);
-    const int n = std::max(1, std::min(1 << 16, static_cast<int>(std::ceil(len))));
-    for (int i = 0; i < n; ++i) {
-      const double s0 = static_cast<double>(i) / n, s1 = static_cast<double>(i + 1) / n;
-      Box2 q;
-      q.Add(x0 + (x1 - x0) * s0, y0 + (y1 - y0) * s0);
-      q.Add(x0 + (x1 - x0) * s1, y0 + (y1 - y0) * s1);
-      q.x0 -= pad; q.y0 -= pad; q.x1 += pad; q.y1 += pad;
-      if (!q.Overlaps(bounds_)) continue;
-      ForCells(q, [&](size_t c) {
-        for (uint32_t k = start_[c]; k < start_[c + 1]; ++k) {
+    const bool byX = std::fabs(x1 - x0) * sx_ >= std::fabs(y1 - y0) * sy_;
+    const double au = byX ? x0 : y0, bu = byX ? x1 : y1, av = byX ? y0 : x0, bv = byX ? y1 : x1;
+    const double du = bu - au, dv = bv - av;
+    const double u0 = std::min(au, bu) - pad, u1 = std::max(au, bu) + pad;
+    const double origU = byX ? bounds_.x0 : bounds_.y0, scaleU = byX ? sx_ : sy_;
+    const int nU = byX ? nx_ : ny_;
+    if (u1 < origU || u0 > (byX ? bounds_.x1 : bounds_.y1)) return;
+    const int c0 = CellOf((u0 - origU) * scaleU, nU), c1 = CellOf((u1 - origU) * scaleU, nU);
+    for (int c = c0; c <= c1; ++c) {
+      double s0 = 0, s1 = 1;
+      if (du != 0) {
+        const double lo = c == c0 ? u0 : origU + c / scaleU, hi = c == c1 ? u1 : origU + (c + 1) / scaleU;
+        double r0 = (lo - au) / du, r1 = (hi - au) / du;
+        if (r0 > r1) std::swap(r0, r1);
+        s0 = std::max(0.0, r0); s1 = std::min(1.0, r1);
+        if (s0 > s1) continue;
+      }
+      const double va = av + s0 * dv, vb = av + s1 * dv;
+      const double vlo = std::min(va, vb) - pad, vhi = std::max(va, vb) + pad;
+      int r0, r1;
+      if (byX) {
+        if (vhi < bounds_.y0 || vlo > bounds_.y1) continue;
+        r0 = CellOf((vlo - bounds_.y0) * sy_, ny_); r1 = CellOf((vhi - bounds_.y0) * sy_, ny_);
+      } else {
+        if (vhi < bounds_.x0 || vlo > bounds_.x1) continue;
+        r0 = CellOf((vlo - bounds_.x0) * sx_, nx_); r1 = CellOf((vhi - bounds_.x0) * sx_, nx_);
+      }
+      for (int r = r0; r <= r1; ++r) {
+        const size_t cell = byX ? static_cast<size_t>(r) * nx_ + c : static_cast<size_t>(c) * nx_ + r;
+        for (uint32_t k = start_[cell]; k < start_[cell + 1]; ++k) {
           const uint32_t it = items_[k];
           if (stamp_[it] != epoch_) { stamp_[it] = epoch_; f(it); }
         }
-      });
+      }
     }
   }
 
@@ -86,14 +105,16 @@ class Grid2D {
  private:
   template <typename F>
   void ForCells(const Box2& b, F&& f) const {
-    const int i0 = Clamp(static_cast<int>(std::floor((b.x0 - bounds_.x0) * sx_)) - 0, nx_);
-    const int i1 = Clamp(static_cast<int>(std::floor((b.x1 - bounds_.x0) * sx_)) + 0, nx_);
-    const int j0 = Clamp(static_cast<int>(std::floor((b.y0 - bounds_.y0) * sy_)) - 0, ny_);
-    const int j1 = Clamp(static_cast<int>(std::floor((b.y1 - bounds_.y0) * sy_)) + 0, ny_);
+    const int i0 = CellOf((b.x0 - bounds_.x0) * sx_, nx_), i1 = CellOf((b.x1 - bounds_.x0) * sx_, nx_);
+    const int j0 = CellOf((b.y0 - bounds_.y0) * sy_, ny_), j1 = CellOf((b.y1 - bounds_.y0) * sy_, ny_);
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i) f(static_cast<size_t>(j) * nx_ + i);
   }
-  static int Clamp(int v, int n) { return v < 0 ? 0 : (v >= n ? n - 1 : v); }
+  /// floor(v) clamped to [0, n - 1] (NaN to 0), without a floor call.
+  static int CellOf(double v, int n) {
+    if (!(v >= 0)) return 0;
+    return v >= n ? n - 1 : static_cast<int>(v);
+  }
 
   Box2 bounds_;
   int nx_ = 1, ny_ = 1;

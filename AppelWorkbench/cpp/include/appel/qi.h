@@ -82,7 +82,8 @@ struct QiPiece {
 struct QiStats {
   uint64_t contours = 0, hidingTriangles = 0, lines = 0, crossings = 0, pieces = 0;
   uint64_t checked = 0, disagreements = 0, reseeded = 0;
-  uint64_t swept = 0;     // lines a surface comes within the depth tolerance of: decided by the sweep
+  uint64_t swept = 0;     // lines decided by the sweep (after a re-check disagreed)
+  uint64_t toleranceLines = 0;  // lines a surface comes within the depth tolerance of (clipped exactly)
   uint64_t networks = 0;  // connected networks of walked lines (one seed count each)
   uint64_t seeds = 0;     // direct ray counts that seeded a walk (a network, or a vertex re-seeded)
 };
@@ -106,9 +107,9 @@ class ViewMesh {
   /// it whose hiding triangles do not cancel (a contour, or an edge shared with a near triangle).
   /// Pieces carry QI relative to the count at the displaced start vertex a' (CountHiding(a)):
   /// QI = CountHiding(a) + qi; *endRel is CountHiding(b) - CountHiding(a) by propagation.
-  /// Returns false, with no pieces, when a hiding triangle comes within the depth tolerance of the
-  /// line inside its projection (touching or piercing parts): contours cannot see that, the caller
-  /// sweeps the line.
+  /// A hiding triangle that comes within the depth tolerance of the line inside its projection
+  /// (touching or piercing parts), which contours cannot see, joins the near triangles (clipped
+  /// exactly). Returns true (the pieces are complete).
   bool WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExclude, std::vector<QiPiece>* pieces,
                 int* endRel, QiStats* stats);
 
@@ -160,7 +161,10 @@ class ViewMesh {
   int ContourWeight(int32_t u, int32_t v) const;
   /// Faces of the triangles at edge (u, v).
   void EdgeFaces(int32_t u, int32_t v, std::vector<int32_t>* faces) const;
-  bool IsContour(int32_t u, int32_t v) const { return ContourWeight(u, v) != 0; }
+  bool IsContour(int32_t u, int32_t v) const {  // ContourWeight != 0, as Build found it
+    const int64_t e = EdgeKeyIndex(u, v);
+    return e >= 0 && edgeContour_[e];
+  }
 
  private:
   bool Excluded(int32_t face, const int32_t* ex, int n) const {
@@ -172,6 +176,9 @@ class ViewMesh {
   bool InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double t) const;
   int64_t EdgeKeyIndex(int32_t u, int32_t v) const;
   void MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExclude);
+  /// Triangle t has a vertex at p's picture position and the line from p toward q leaves there
+  /// strictly outside its angle: the line's clip against it is empty (convexity).
+  bool LeavesOutside(int32_t t, const Point3& p, const Point3& q) const;
   bool IsNear(int32_t t) const { return nearMark_[t] == nearEpoch_; }
   /// The depth tolerance for triangle t against the line a-b; if a vertex of t is at a or b, rounding only
   /// (kVertexDepthTolerance x the largest |screen depth| of the triangle and the line: rounding there).
@@ -185,7 +192,9 @@ class ViewMesh {
     }
     return atEnd ? std::min(depthTol_, kVertexDepthTolerance * zmax) : depthTol_;
   }
-  bool ToleranceEvent(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude);
+  /// Adds to the near set every hiding triangle (not near, not carrying the line) whose depth crosses
+  /// the line's + the tolerance inside its projection; returns how many.
+  int ToleranceEvents(const Point3& a, const Point3& b, const int32_t* exclude, int nExclude);
   /// Conservative float filter before the exact clips (no decision rests on it alone): over the part
   /// [s0, s1] of the line a-b inside triangle t's bounding box, the sign of g = n.p - w (the plane of
   /// the counter-clockwise screen triangle, n.z >= 0) at the line lifted `lift` toward the eye, where
@@ -193,9 +202,12 @@ class ViewMesh {
   /// there; kPlaneNear: nearer; kPlaneMiss: the line misses the box; kPlaneUnknown: undecided.
   enum PlaneSideResult { kPlaneUnknown = 0, kPlaneFar, kPlaneNear, kPlaneMiss };
   PlaneSideResult PlaneSide(int32_t t, const Point3& a, const Point3& b, double lift) const;
+  /// PlaneSide with the reciprocals of the line's x and y extents given (0 where the extent is 0).
+  PlaneSideResult PlaneSide(int32_t t, const Point3& a, const Point3& b, double lift, double invDx, double invDy) const;
   /// Depth interval of triangle t hiding the line a-b: [lo, hi] within the clip, where it is nearer
   /// the eye than the line by more than the depth tolerance; false if empty.
-  bool HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const;
+  /// filter: try PlaneSide first (useless for a triangle meeting the line's end).
+  bool HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi, bool filter = true) const;
 
   ViewFrame frame_;
   std::vector<Point3> sv_;

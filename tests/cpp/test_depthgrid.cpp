@@ -1,0 +1,80 @@
+// The depth grid is a conservative filter: every triangle that a segment passes within its depth window must be reported.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "appel/depthgrid.h"
+
+using namespace appel;
+
+namespace {
+
+TEST(DepthGrid, ReportsEveryTriangleTheSegmentMeetsWithinTheWindow) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 10.0), w(-1.0, 1.0);
+  std::vector<Point3> sv;
+  std::vector<std::array<int32_t, 3>> tri;
+  std::vector<std::array<double, 5>> plane;
+  std::vector<int32_t> ids;
+  for (int i = 0; i < 400; ++i) {
+    // Large and small, flat and steep triangles, counter-clockwise in xy.
+    const double sz = (i % 5 == 0) ? 8.0 : 1.0;
+    Point3 p0(u(rng), u(rng), w(rng) * 5), p1 = p0 + Vector3(sz * w(rng), sz * w(rng), w(rng) * (i % 3 == 0 ? 50 : 2)),
+                                         p2 = p0 + Vector3(sz * w(rng), sz * w(rng), w(rng) * 2);
+    const double area = (p1.x - p0.x) * (p2.y - p0.y) - (p1.y - p0.y) * (p2.x - p0.x);
+    if (area == 0) continue;
+    if (area < 0) std::swap(p1, p2);
+    const int32_t b = static_cast<int32_t>(sv.size());
+    sv.push_back(p0); sv.push_back(p1); sv.push_back(p2);
+    tri.push_back({b, b + 1, b + 2});
+    const Vector3 n = Cross(p1 - p0, p2 - p0);
+    plane.push_back({n.x, n.y, n.z, Dot(n, p0 - Point3()), std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z)});
+    ids.push_back(static_cast<int32_t>(tri.size() - 1));
+  }
+  DepthGrid g;
+  g.Build(sv, tri, ids, plane, 1e-9, 1e-9, 1.0);
+  std::vector<uint8_t> seen(ids.size());
+  int required = 0;
+  for (int q = 0; q < 300; ++q) {
+    const Point3 a(u(rng), u(rng), w(rng) * 5), b = (q % 4 == 0) ? Point3(a.x, u(rng), w(rng) * 5) : Point3(u(rng), u(rng), w(rng) * 5);
+    const double below = -0.5, above = 0.5;
+    std::fill(seen.begin(), seen.end(), 0);
+    g.Begin();
+    g.VisitSegment(a, b, 1e-9, below, above, [&](uint32_t k) { seen[k] = 1; });
+    for (size_t k = 0; k < ids.size(); ++k) {
+      const auto& t = tri[ids[k]];
+      const Point3 &p0 = sv[t[0]], &p1 = sv[t[1]], &p2 = sv[t[2]];
+      const auto& pl = plane[ids[k]];
+      bool need = false;
+      for (int i = 0; i <= 400 && !need; ++i) {
+        const double s = i / 400.0;
+        const Point3 p = a + (b - a) * s;
+        auto side = [&](const Point3& u0, const Point3& u1) { return (u1.x - u0.x) * (p.y - u0.y) - (u1.y - u0.y) * (p.x - u0.x); };
+        if (side(p0, p1) < 0 || side(p1, p2) < 0 || side(p2, p0) < 0) continue;
+        const double zt = (pl[3] - pl[0] * p.x - pl[1] * p.y) / pl[2];
+        need = zt >= p.z + below && zt <= p.z + above;
+      }
+      required += need;
+      if (need) {
+        ASSERT_TRUE(seen[k]) << "query " << q << " triangle " << k;
+      }
+    }
+    // Point queries: every triangle containing the point and reaching its depth.
+    const Point3 p = a;
+    std::fill(seen.begin(), seen.end(), 0);
+    g.VisitPoint(p.x, p.y, p.z, [&](uint32_t k) { seen[k] = 1; });
+    for (size_t k = 0; k < ids.size(); ++k) {
+      const auto& t = tri[ids[k]];
+      const Point3 &p0 = sv[t[0]], &p1 = sv[t[1]], &p2 = sv[t[2]];
+      auto side = [&](const Point3& u0, const Point3& u1) { return (u1.x - u0.x) * (p.y - u0.y) - (u1.y - u0.y) * (p.x - u0.x); };
+      if (side(p0, p1) < 0 || side(p1, p2) < 0 || side(p2, p0) < 0) continue;
+      const auto& pl = plane[ids[k]];
+      if ((pl[3] - pl[0] * p.x - pl[1] * p.y) / pl[2] >= p.z) {
+        ASSERT_TRUE(seen[k]) << "point " << q << " triangle " << k;
+      }
+    }
+  }
+  EXPECT_GT(required, 300);  // the window catches a fair number of triangles
+}
+
+}  // namespace
