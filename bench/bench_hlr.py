@@ -1,6 +1,6 @@
 """Hidden-line removal speed: our QI core beside OpenCASCADE's exact and polygonal HLR, same views.
 
-Run: /usr/bin/python3 bench/bench_hlr.py [--quick]      writes bench/results/hlr.json
+Run: /usr/bin/python3 bench/bench_hlr.py [--quick]      writes bench/results/hlr.json (and prints the load average)
 Peers in the same run, same view: TechDraw.projectEx (exact HLRBRep) and Part.HLRBRep.PolyAlgo
 (polygonal, on the shape's own triangulation). Tessellation is timed separately (ours: extract_shapes;
 PolyAlgo's: shape.tessellate). Ours is single-threaded (the core uses one thread). Also: shadow
@@ -115,6 +115,7 @@ def bench_models(names, repeats):
             row = {"model": name, "view": list(view), "triangles": int(len(scene.triangles)),
                    "material_lines": int(p["stats"]["lines"]), "pieces": int(p["stats"]["pieces"]),
                    "contours": int(p["stats"]["contours"]), "disagreements_reseeded": int(p["stats"]["disagreements"]),
+                   "tolerance_lines": int(p["stats"].get("tolerance_lines", 0)),
                    "check_every_default": visibility.CHECK_EVERY,
                    "stats_default": {k: int(v) for k, v in p["stats"].items()},
                    "stats_check_all": {k: int(v) for k, v in p1["stats"].items()},
@@ -125,11 +126,11 @@ def bench_models(names, repeats):
                    "occt_exact_projectEx_s": t_exact, "occt_polyalgo_s": t_poly,
                    "ours_over_exact": t_ours / t_exact, "ours_over_polyalgo": t_ours / t_poly,
                    "tessellation_ours_extract_s": t_extract, "tessellation_occt_tessellate_s": t_tess,
-                   "occt_polyalgo_visible_length": poly_len}
+                   "occt_polyalgo_visible_length": poly_len, "loadavg_1min": os.getloadavg()[0]}
             rows.append(row)
             print(f"{name:34s} {str(view):18s} tris {row['triangles']:6d} ours {t_ours:7.4f}s (no recheck {t_nocheck:.4f}s, "
                   f"check all {t_all:.4f}s) exact {t_exact:7.3f}s poly {t_poly:7.3f}s  ours/exact {row['ours_over_exact']:.4f} "
-                  f"ours/poly {row['ours_over_polyalgo']:.4f}  stats {row['stats_default']} "
+                  f"ours/poly {row['ours_over_polyalgo']:.4f} load {row['loadavg_1min']:.2f}  stats {row['stats_default']} "
                   f"wrong share default {row['wrong_length_share_default']:.2e} no check {row['wrong_length_share_no_check']:.2e}",
                   flush=True)
     return rows
@@ -219,9 +220,12 @@ def main(argv=None):
     args = ap.parse_args(argv)
     repeats = 1 if args.quick else 3
     names = ["as1-oc-214.stp"] if args.quick else ["as1-oc-214.stp", "as1_pe_203.stp"]
-    out = {"machine": f"{os.cpu_count()} cores (shared)", "threads_ours": 1,
+    load_before = os.getloadavg()
+    out = {"machine": f"{os.cpu_count()} cores (shared)", "threads_ours": 1, "loadavg_before": list(load_before),
            "models": bench_models(names, repeats), "shadows": bench_shadows(repeats),
            "scaling": bench_scaling(args.quick)}
+    out["loadavg_after"] = list(os.getloadavg())
+    print(f"load average before {load_before}, after {out['loadavg_after']}", flush=True)
     m = out["models"]
     def med(key, n):
         v = [r[key] for r in m if r["model"] == n and r[key] == r[key]]

@@ -442,6 +442,16 @@ int ViewMesh::CountHidingOnLine(const Point3& a, const Point3& b, double t, cons
 
 bool ViewMesh::InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double t) const {
   const std::array<int32_t, 3>& v = tri_[tr];
+  {
+    // Float pre-test: the rounded point clearly (by far more than rounding, of it and of the crossing
+    // parameter) right of an edge of the counter-clockwise triangle is outside whatever the tie rule says.
+    const double px = a.x + t * (b.x - a.x), py = a.y + t * (b.y - a.y), delta = 1e-12 * coordMax_;
+    for (int j = 0; j < 3; ++j) {
+      const Point3 &c0 = sv_[v[j]], &c1 = sv_[v[(j + 1) % 3]];
+      const double ex = c1.x - c0.x, ey = c1.y - c0.y;
+      if (ex * (py - c0.y) - ey * (px - c0.x) < -(std::fabs(ex) + std::fabs(ey)) * delta) return false;
+    }
+  }
   for (int j = 0; j < 3; ++j) {
     const int32_t u = v[j], w = v[(j + 1) % 3];
     const bool flip = u > w;
@@ -610,6 +620,9 @@ int ViewMesh::ToleranceEvents(const Point3& a, const Point3& b, const int32_t* e
   const Vector3 d = b - a;
   const double m = 1e-9 * sceneSize_;
   const double invDx = d.x != 0 ? 1 / d.x : 0, invDy = d.y != 0 ? 1 / d.y : 0;
+  Box2 lineBox;
+  lineBox.Add(a.x, a.y); lineBox.Add(b.x, b.y);
+  lineBox.x0 -= m; lineBox.y0 -= m; lineBox.x1 += m; lineBox.y1 += m;
   int events = 0;
   hidingGrid_.Begin();
   {
@@ -618,6 +631,7 @@ int ViewMesh::ToleranceEvents(const Point3& a, const Point3& b, const int32_t* e
       if (IsNear(t) || Excluded(triFace_[t], exclude, nExclude)) return;
       // Float pre-filter (conservative): the plane's side of the lifted line over the part of the
       // line inside the triangle's box: no event unless the line comes within it there.
+      if (!triBox_[t].Overlaps(lineBox)) return;
       {
         // First the plane at the line's own ends (no clip): most candidates are decided there.
         const std::array<double, 5>& pl = plane_[t];
