@@ -389,9 +389,10 @@ bool ViewMesh::InsideDisplaced(int32_t t, double px, double py) const {
 }
 
 double ViewMesh::PlaneDepth(int32_t t, double x, double y) const {
-  const Point3 &a = sv_[tri_[t][0]], &b = sv_[tri_[t][1]], &c = sv_[tri_[t][2]];
-  const Vector3 n = Cross(b - a, c - a);
-  return a.z - (n.x * (x - a.x) + n.y * (y - a.y)) / n.z;
+  // plane_[t] holds Cross(b - a, c - a) for a, b, c = tri_[t]: the same normal, computed once.
+  const Point3& a = sv_[tri_[t][0]];
+  const std::array<double, 5>& n = plane_[t];
+  return a.z - (n[0] * (x - a.x) + n[1] * (y - a.y)) / n[2];
 }
 
 int ViewMesh::CountHiding(const Point3& p, const int32_t* exclude, int nExclude) {
