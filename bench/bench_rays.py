@@ -71,7 +71,9 @@ def eye_rays(scene, camera, size):
 
 def best_of(fn, repeat):
     """(best wall seconds, best CPU seconds of this process, result): on a shared machine the CPU time
-    is the per-core figure, the wall time shows what the load left us."""
+    is the per-core figure, the wall time shows what the load left us. One untimed call first (the
+    first batches of a process ran up to 2.8x slower: fresh memory; embreex's worker does the same)."""
+    fn()
     best, best_cpu, out = np.inf, np.inf, None
     for _ in range(repeat):
         t0, c0 = time.perf_counter(), time.process_time()
@@ -90,9 +92,9 @@ def bench_scene(name, scene, size, repeat):
     build = time.perf_counter() - t0
     row = {"scene": name, "triangles": int(len(scene.triangles)), "eye_rays": int(len(o)),
            "bvh_build_s": build, "bvh_depth": rays.bvh_depth, "traversal": rays.traversal, "isa": rays.isa}
-    # All 1-thread runs first: after a 2-thread run the idle OpenMP worker spin-waits (libgomp's
-    # default spin, ~16 ms with this CPU's slow PAUSE), which a following 1-thread run's process CPU
-    # time would count (it made short batches, e.g. --size 512 shadow rays, look up to 2x slower).
+    # All 1-thread runs first (the core now starts std::threads per batch, which do not spin after
+    # it, but numpy's or another library's idle workers could still be counted in a following
+    # 1-thread run's process CPU time).
     t, cpu, hits = best_of(lambda: rays.first_hit(o, d, threads=1), repeat)
     row["eye_mrays_s_1t"] = len(o) / t / 1e6
     row["eye_mrays_per_cpu_s_1t"] = len(o) / cpu / 1e6
@@ -149,9 +151,9 @@ def main(argv=None):
     if not args.skip_as1 and os.path.exists(AS1):
         rows.append(bench_scene("as1-oc-214", as1_scene(), args.size, args.repeat))
     result = {
-        "what": "ray engine (double, watertight, SAH BVH collapsed to 4-wide, packets of 16 coherent rays, AVX2 "
-                "kernels with SSE2 fallback) vs embreex 4 (float, rtcIntersect1 from Python) on the same rays, same run; "
-                "both time only the batch call",
+        "what": "ray engine (double, watertight, SAH BVH collapsed to 4-wide, packets of 16 coherent rays in 4 x 4 "
+                "tiles of the roster's rows, AVX2 kernels with SSE2 fallback, std::threads) vs embreex 4 (float, "
+                "rtcIntersect1 from Python) on the same rays, same run; both time only the batch call",
         "when_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                     "loadavg_before": load_before, "loadavg_after": os.getloadavg()},

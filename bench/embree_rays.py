@@ -26,6 +26,7 @@ def main(src, dst):
     build = time.perf_counter() - t0
     del first
     out = {"build_s": build}
+    scene.run(eye_o, eye_d, output=1)  # one untimed batch (steady state: memory, caches), as for our engine
     best, best_cpu = np.inf, np.inf
     for _ in range(repeat):
         t0, c0 = time.perf_counter(), time.process_time()
@@ -36,6 +37,7 @@ def main(src, dst):
     if "shadow_o" in d:
         sh_o = np.ascontiguousarray(d["shadow_o"], dtype=np.float32)
         sh_d = np.ascontiguousarray(d["shadow_d"], dtype=np.float32)
+        scene.run(sh_o, sh_d, query="OCCLUDED")  # untimed, as above
         best, best_cpu = np.inf, np.inf
         for _ in range(repeat):
             t0, c0 = time.perf_counter(), time.process_time()
