@@ -111,7 +111,7 @@ def shadow_outline_lines(ctx):
     lights = [L for i, L in enumerate(ctx.lights) if ctx.effect_on("shadow_outlines", i)]
     if lights:
         ctx.lines[LAYER_SHADOW] = shadow_outlines(ctx.scene, ctx.camera, lights, method=st.shadow_outlines,
-                                                  segment_length=st.segment_length)
+                                                  segment_length=st.segment_length, notes=ctx.notes)
 
 
 def run(ctx):

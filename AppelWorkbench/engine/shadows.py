@@ -19,8 +19,9 @@ METHODS = ("exact", "segments")
 
 
 def shadow_outline_pieces(scene: Scene, camera: Camera, light, method="exact", segment_length=0.005,
-                          depth_tolerance=None):
-    """For one light: dict xy (M,4) picture frame, model (M,6), receiver (M,) face, stats."""
+                          depth_tolerance=None, notes=None):
+    """For one light: dict xy (M,4) picture frame, model (M,6), receiver (M,) face, stats.
+    notes: a list that gets a line when the ray-engine segment method had to be used."""
     if method not in METHODS:
         raise InputError(f"unknown shadow-outline method {method!r}; use one of: {', '.join(METHODS)}")
     if not (np.isfinite(segment_length) and segment_length > 0):
@@ -29,6 +30,14 @@ def shadow_outline_pieces(scene: Scene, camera: Camera, light, method="exact", s
         total = _contour_length_bound(scene)
         if total / segment_length > 5e7:
             raise InputError(f"segment length {segment_length} gives over 50 million shadow segments; use a larger one")
+    from . import rayshadows
+    why = rayshadows.exact_impossible(scene, camera, light)
+    if why:
+        # No projection from that viewpoint exists: the paper's segment method on the ray engine.
+        if notes is not None:
+            notes.append(f"shadow outlines: {why}, so they were traced segment by segment with rays from the "
+                         f"light (Appel Fig. 7), segment length {segment_length:g}")
+        return rayshadows.shadow_outline_pieces(scene, camera, light, segment_length)
     frame, dist = frame_arrays(camera)
     vec = light.position if light.is_point else light.direction
     xy, model, recv, stats, status = core("shadow_outlines").shadow_outlines(
@@ -45,7 +54,8 @@ def _contour_length_bound(scene):
     return float(np.linalg.norm(scene.vertices[e[:, 0]] - scene.vertices[e[:, 1]], axis=1).sum())
 
 
-def shadow_outlines(scene: Scene, camera: Camera, lights, method="exact", segment_length=0.005, depth_tolerance=None):
+def shadow_outlines(scene: Scene, camera: Camera, lights, method="exact", segment_length=0.005, depth_tolerance=None,
+                    notes=None):
     """(M,4) picture-frame segments of the shadow outlines of all lights."""
-    out = [shadow_outline_pieces(scene, camera, L, method, segment_length, depth_tolerance)["xy"] for L in lights]
+    out = [shadow_outline_pieces(scene, camera, L, method, segment_length, depth_tolerance, notes)["xy"] for L in lights]
     return np.concatenate(out) if out else np.zeros((0, 4))

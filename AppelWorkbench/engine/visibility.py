@@ -88,12 +88,18 @@ def hidden_line_pieces(scene: Scene, camera: Camera, tangent=False, check_every=
         z = np.zeros(0)
         return {"edge": z.astype(np.int32), "t": z.reshape(0, 2), "qi": z.astype(np.int32), "xy": z.reshape(0, 4),
                 "edge_is_contour": np.zeros(scene.n_edges, bool), "stats": {}}
-    frame, dist = frame_arrays(camera)
     modes = line_modes(scene, tangent) if modes is None else np.ascontiguousarray(modes, dtype=np.uint8)
+    check = int(CHECK_EVERY if check_every is None else check_every)
+    from . import nearclip
+    near = nearclip.near_depth(scene, camera)
+    if near is not None:
+        # Geometry at or behind a perspective eye: QI on the scene clipped to the frustum (engine/nearclip.py).
+        return nearclip.hidden_line_pieces(scene, camera, near, modes, check,
+                                           _tol(default_depth_tolerance(scene, depth_tolerance)))
+    frame, dist = frame_arrays(camera)
     edge, t, qi, xy, contour, stats, status = core("hidden_lines").hidden_lines(
         *mesh_arrays(scene), i32(scene.edges, 2), np.ascontiguousarray(scene.edge_face_start, dtype=np.int64),
-        i32(scene.edge_faces), modes, frame, dist, int(CHECK_EVERY if check_every is None else check_every),
-        _tol(default_depth_tolerance(scene, depth_tolerance)))
+        i32(scene.edge_faces), modes, frame, dist, check, _tol(default_depth_tolerance(scene, depth_tolerance)))
     raise_for_status(status)
     return {"edge": edge, "t": t, "qi": qi, "xy": xy, "edge_is_contour": contour.astype(bool), "stats": stats}
 
@@ -215,4 +221,4 @@ def run(ctx):
             if use:
                 ctx.lines[LAYER_SHADOW] = shadow_outlines(ctx.scene, ctx.camera, use, method=st.shadow_outlines,
                                                           segment_length=st.segment_length,
-                                                          depth_tolerance=st.depth_tolerance)
+                                                          depth_tolerance=st.depth_tolerance, notes=ctx.notes)

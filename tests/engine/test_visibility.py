@@ -5,7 +5,6 @@ import pytest
 
 from AppelWorkbench.engine import primitives, visibility
 from AppelWorkbench.engine.drawing import LAYER_HIDDEN, LAYER_HIDDEN_DEEP, LAYER_OUTLINE
-from AppelWorkbench.engine.errors import InputError
 from AppelWorkbench.engine.render import RenderSettings, render
 from AppelWorkbench.engine.scene import Camera, SceneObject
 
@@ -126,6 +125,7 @@ def test_collinear_overlaps_are_drawn_once():
     assert np.linalg.norm(vis[:, 2:] - vis[:, :2], axis=1).sum() == pytest.approx(4.0)
 
 
-def test_eye_inside_the_model_is_a_one_line_input_error():
-    with pytest.raises(InputError, match="move the eye"):
-        visibility.hidden_line_pieces(primitives.box(), Camera.perspective((0.5, 0.5, 0.5), (0, 0, -3)))
+def test_eye_inside_the_model_is_clipped_not_an_error():
+    # Geometry behind the eye is clipped away (engine/nearclip.py, tests/engine/test_nearclip.py).
+    p = visibility.hidden_line_pieces(primitives.box(), Camera.perspective((0.5, 0.5, 0.5), (0, 0, -3)))
+    assert p["stats"]["near_clipped"] == 1 and np.all(np.isfinite(p["xy"]))
