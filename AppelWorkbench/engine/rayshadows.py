@@ -171,7 +171,7 @@ def shadow_outline_pieces(scene, camera, light, segment_length, threads=2):
         two = scene.face_two_sided()[recv]
         lit_side = two | face_lit_side(scene, light, recv, kms)
         stats["dropped"] += int((~lit_side).sum())
-        sel, recv, kms = sel[lit_side], recv[lit_side], kms[lit_side]
+        sel, recv, kms, two = sel[lit_side], recv[lit_side], kms[lit_side], two[lit_side]
         # Project K1 and K2 onto the receiving plane along the light rays.
         S1, ok1 = _project_on_plane(scene, light, recv, K1[sel])
         S2, ok2 = _project_on_plane(scene, light, recv, K2[sel])

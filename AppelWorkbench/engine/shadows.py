@@ -26,17 +26,18 @@ def shadow_outline_pieces(scene: Scene, camera: Camera, light, method="exact", s
         raise InputError(f"unknown shadow-outline method {method!r}; use one of: {', '.join(METHODS)}")
     if not (np.isfinite(segment_length) and segment_length > 0):
         raise InputError("--segment-length must be a positive number of model units")
-    if method == "segments":
+    from . import rayshadows
+    why = rayshadows.exact_impossible(scene, camera, light)
+    if method == "segments" or why:
         total = _contour_length_bound(scene)
         if total / segment_length > 5e7:
             raise InputError(f"segment length {segment_length} gives over 50 million shadow segments; use a larger one")
-    from . import rayshadows
-    why = rayshadows.exact_impossible(scene, camera, light)
     if why:
         # No projection from that viewpoint exists: the paper's segment method on the ray engine.
-        if notes is not None:
-            notes.append(f"shadow outlines: {why}, so they were traced segment by segment with rays from the "
-                         f"light (Appel Fig. 7), segment length {segment_length:g}")
+        note = (f"shadow outlines: {why}, so they were traced segment by segment with rays from the light "
+                f"(Appel Fig. 7), segment length {segment_length:g}")
+        if notes is not None and note not in notes:
+            notes.append(note)
         return rayshadows.shadow_outline_pieces(scene, camera, light, segment_length)
     frame, dist = frame_arrays(camera)
     vec = light.position if light.is_point else light.direction

@@ -107,3 +107,19 @@ def test_the_eye_with_every_vertex_behind_it_is_a_one_line_input_error():
     with pytest.raises(InputError, match="every vertex is at or behind the eye") as ei:
         visibility.hidden_line_pieces(primitives.box(), Camera.perspective((0.5, 0.5, 2.0), (0.5, 0.5, 3.0), up=(0, 1, 0)))
     assert "\n" not in str(ei.value)
+
+
+def test_points_and_cutting_planes_agree_site_by_site_with_the_eye_inside_a_closed_room():
+    # The room is a closed solid: seen from inside, its faces are on their shadow side (unlit), the
+    # box on the floor is lit by the lamp; both shading methods must say the same at every site.
+    scene = room_with_box()
+    lights = [Light(direction=(0.3, 0.5, 1)), Light(position=(2, 1, 3))]
+    res = [render(scene, EYE_IN_ROOM, lights, RenderSettings(method=m, spacing_mm=6, threads=1))
+           for m in ("points", "cutting-planes")]
+    a, b = (r.sites for r in res)
+    assert len(a["h"]) == len(b["h"]) > 100 and np.allclose(a["xy"], b["xy"])
+    assert np.array_equal(a["face"], b["face"]) and np.array_equal(np.asarray(a["lit"]), np.asarray(b["lit"]))
+    box_faces = np.nonzero(scene.face_object == 1)[0]
+    on_box = np.isin(a["face"], box_faces)
+    assert on_box.any() and np.asarray(a["lit"])[on_box, 1].any()
+    assert not np.asarray(a["lit"])[~on_box].any()
