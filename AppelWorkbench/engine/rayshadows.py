@@ -143,7 +143,8 @@ def shadow_outline_pieces(scene, camera, light, segment_length, threads=2):
     owner = np.repeat(np.arange(len(ids)), n)
     k = np.arange(len(owner)) - np.repeat(np.cumsum(n) - n, n)
     stats["segments"] = int(len(owner))
-    scale = scene.radius() + float(np.linalg.norm(scene.center())) + 1.0
+    # Coordinates' magnitude (relative offsets: a 1e-4 mm model and a 1e5 mm one alike).
+    scale = max(scene.radius() + float(np.linalg.norm(scene.center())), 1e-300)
     out_xy, out_model, out_recv = [], [], []
     for c0 in range(0, len(owner), CHUNK):
         j, kk = owner[c0:c0 + CHUNK], k[c0:c0 + CHUNK]

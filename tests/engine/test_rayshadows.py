@@ -6,7 +6,7 @@ import pytest
 
 from AppelWorkbench.engine import primitives, rayshadows, shadows
 from AppelWorkbench.engine.render import RenderSettings, render
-from AppelWorkbench.engine.scene import KIND_SHEET, Camera, Light, SceneObject
+from AppelWorkbench.engine.scene import KIND_SHEET, Camera, Light, Scene, SceneObject
 from test_shadows import hausdorff
 
 SEG = 0.02
@@ -77,3 +77,15 @@ def test_eye_inside_the_room_renders_shadow_outlines_and_says_why_segments_were_
     assert near_box.sum() > 20
     from test_shadows import point_to_segments
     assert max(point_to_segments(p[:2], outside[:, [0, 1, 3, 4]]) for p in pts[near_box]) <= SEG
+
+
+@pytest.mark.parametrize("size", [1e-4, 1e5])
+def test_ray_segments_scale_with_the_model(size):
+    # The same box on a plate and lights, scaled: the outline scales with it (relative offsets only).
+    base = primitives.box_on_plate()
+    scene = Scene.from_polygons(base.vertices * size, [[list(l) for l in base.face_loops(f)] for f in range(base.n_faces)],
+                                base.face_object, base.face_patch, base.objects)
+    cam, L = EYES[0], Light(position=(4.0 * size, 2.0 * size, 6.0 * size))
+    ref = rayshadows.shadow_outline_pieces(base, cam, Light(position=(4.0, 2.0, 6.0)), SEG)["xy"]
+    got = rayshadows.shadow_outline_pieces(scene, cam, L, SEG * size)["xy"]
+    assert len(got) == len(ref) and np.allclose(got / size, ref, rtol=0, atol=1e-9)
