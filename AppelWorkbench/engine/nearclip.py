@@ -20,6 +20,7 @@ import numpy as np
 from .errors import InputError
 
 NEAR_FRACTION = 1e-5    # near plane: this fraction of the farthest vertex depth in front of the eye
+FIELD_OF_VIEW_DEG = 90.0  # picture of an eye among the geometry: what lies within this angle (square)
 FRUSTUM_MARGIN = 0.25   # triangles and lines are clipped to the picture widened by this share per side
 DEPTH_TOLERANCE = 1e-7  # default depth tolerance, relative to the model's diagonal (as the core's)
 
@@ -132,7 +133,22 @@ def _clip_one(V, T, tf, E, Eu, s):
     return V2, T2, tf2, E2[keep], Eu2[keep], np.nonzero(keep)[0]
 
 
-def clip_scene(scene, camera, near, pic_min, pic_max):
+def field_of_view_range(scene, camera, near):
+    """Picture range (lo, hi) for an eye with geometry at or behind it. The projected vertices alone
+    do not bound the picture then: a face crossing the eye plane projects without bound, and a vertex
+    just in front of the eye far outside. The range is that of the scene clipped to the near plane and
+    a square field of view of FIELD_OF_VIEW_DEG (a wide-angle lens) about the view axis."""
+    half = camera.distance * np.tan(np.radians(FIELD_OF_VIEW_DEG / 2))
+    cm = clip_scene(scene, camera, near, np.array([-half, -half]), np.array([half, half]), margin=0.0)
+    if len(cm.triangles) == 0:
+        raise InputError(f"nothing of the model lies within the eye's {FIELD_OF_VIEW_DEG:g} degree field of view; "
+                         "turn the view toward the model")
+    p = camera.project(cm.vertices[np.unique(cm.triangles)])
+    p = np.clip(p, -half, half)   # cut points on the field's planes, rounding aside
+    return p.min(axis=0), p.max(axis=0)
+
+
+def clip_scene(scene, camera, near, pic_min, pic_max, margin=FRUSTUM_MARGIN):
     """ClippedMesh of the scene's triangles and edges inside the frustum (frustum_planes)."""
     V = np.asarray(scene.vertices, float)
     T = np.asarray(scene.triangles, np.int64).reshape(-1, 3)
@@ -145,7 +161,7 @@ def clip_scene(scene, camera, near, pic_min, pic_max):
     cut_obj = np.zeros(len(scene.objects) or 1, bool)
     tri_cut = behind[T].any(axis=1) if len(T) else np.zeros(0, bool)
     cut_obj[np.asarray(scene.face_object)[tf[tri_cut]]] = True
-    for plane in frustum_planes(camera, near, pic_min, pic_max):
+    for plane in frustum_planes(camera, near, pic_min, pic_max, margin):
         s = camera.to_view(V) @ plane[:3] + plane[3]
         V, T, tf, E, Eu, k = _clip_one(V, T, tf, E, Eu, s)
         orig = orig[k]

@@ -148,10 +148,15 @@ def _seglist(a):
 
 
 def picture_range(scene: Scene, camera: Camera):
-    """Range of the projected vertices (Appel's step 1); points behind a perspective eye ignored."""
+    """Range of the projected vertices (Appel's step 1). With part of the model at or behind a
+    perspective eye, the range of what lies inside its field of view (nearclip.field_of_view_range)."""
     used = np.unique(scene.loop_verts) if len(scene.loop_verts) else np.zeros(0, int)
     if len(used) == 0:
         raise InputError("the scene is empty: no faces to draw; select or export some solids")
+    from . import nearclip   # late import: nearclip uses this function for its frustum
+    near = nearclip.near_depth(scene, camera)
+    if near is not None:
+        return nearclip.field_of_view_range(scene, camera, near)
     p = camera.project(scene.vertices[used])
     p = p[np.all(np.isfinite(p), axis=1)]
     if len(p) == 0:

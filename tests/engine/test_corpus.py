@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 import ray_oracle
+from AppelWorkbench.engine import nearclip
 from AppelWorkbench.engine import render as render_mod
 from AppelWorkbench.engine.errors import InputError
-from AppelWorkbench.engine.render import RenderSettings, render
+from AppelWorkbench.engine.render import RenderSettings, picture_range, render
 from AppelWorkbench.engine.scene import load_scene_file
 
 CORPUS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "corpus")
@@ -171,6 +172,7 @@ def test_lines_complete_and_single(name, method):
     tol = 1e-7 * ext if _claims_hidden(res) else res.spacing_model
     complete = _claims_hidden(res)
     drawn = set(int(e) for e in scene.drawn_edges(tangent=res.settings.tangent_edges))
+    picture = picture_range(scene, camera)
     for e in drawn | set(int(x) for x in eid):
         a3, b3 = scene.vertices[scene.edges[e]]
         ab = camera.project(np.array([a3, b3]))
@@ -181,8 +183,11 @@ def test_lines_complete_and_single(name, method):
         if L < 1e-9 * ext:
             continue
         mine = seg[eid == e]
+        # Lines are clipped to the picture (an eye among the geometry sees a field of view only).
+        s0, s1 = (float(v[0]) for v in nearclip.clip_segments_to_box(ab.reshape(1, 4), *picture))
         if len(mine) == 0:
-            assert not (complete and e in drawn), f"{name}/{method}: edge {e} {scene.edges[e].tolist()} is missing"
+            outside = (s1 - s0) * L <= 2 * tol
+            assert outside or not (complete and e in drawn), f"{name}/{method}: edge {e} {scene.edges[e].tolist()} is missing"
             continue
         u = (b - a) / L
         ts = np.stack([(mine[:, 0:2] - a) @ u, (mine[:, 2:4] - a) @ u], axis=1) / L
@@ -193,8 +198,9 @@ def test_lines_complete_and_single(name, method):
         overlap = np.maximum(0.0, iv[:-1, 1] - iv[1:, 0]) if len(iv) > 1 else np.zeros(0)
         assert np.all(overlap * L <= tol), f"{name}/{method}: edge {e} is drawn twice over {overlap.max() * L:.3g}"
         if complete and e in drawn:
+            iv = np.clip(iv, s0, s1)
             gaps = np.maximum(0.0, iv[1:, 0] - np.maximum.accumulate(iv[:-1, 1])) if len(iv) > 1 else np.zeros(0)
-            miss = (max(0.0, iv[0, 0]) + max(0.0, 1 - iv[:, 1].max()) + gaps.sum()) * L
+            miss = (max(0.0, iv[0, 0] - s0) + max(0.0, s1 - iv[:, 1].max()) + gaps.sum()) * L
             assert miss <= 2 * tol + 1e-12, f"{name}/{method}: edge {e} has {miss:.3g} of its length missing"
 
 

@@ -8,7 +8,7 @@ import ray_oracle
 from AppelWorkbench.engine import nearclip, primitives, visibility
 from AppelWorkbench.engine.errors import InputError
 from AppelWorkbench.engine.render import RenderSettings, picture_range, render
-from AppelWorkbench.engine.scene import KIND_SOLID, Camera, Light, SceneObject
+from AppelWorkbench.engine.scene import KIND_SHEET, KIND_SOLID, Camera, Light, SceneObject
 
 
 def room_with_box():
@@ -123,3 +123,34 @@ def test_points_and_cutting_planes_agree_site_by_site_with_the_eye_inside_a_clos
     on_box = np.isin(a["face"], box_faces)
     assert on_box.any() and np.asarray(a["lit"])[on_box, 1].any()
     assert not np.asarray(a["lit"])[~on_box].any()
+
+
+
+def test_a_vertex_just_in_front_of_the_eye_does_not_shrink_the_picture():
+    # A banner (a sheet) hangs from behind the eye to 1e-6 in front of its plane, 4 units to the side:
+    # that vertex projects 4e6 away, and the range of the projected vertices would make the box on the
+    # floor a dot. The picture is what lies within the field of view instead.
+    eye, target = np.array([0.3, -3.0, 2.0]), np.array([0.5, 2.5, 0.5])
+    cam = Camera.perspective(tuple(eye), tuple(target))
+    _, x, _, z = cam.frame()                     # z points toward the eye
+    a = eye + 1e-6 * -z + 4.0 * x
+    corners = [a, a - 2.0 * -z, a - 2.0 * -z + [0, 0, 1.0], a + [0, 0, 1.0]]
+    pv, pf = primitives.quad_polygons(np.array(corners))
+    rv, rf = primitives.box_polygons((-5, -5, 0), (5, 5, 4))
+    bv, bf = primitives.box_polygons((0, 2, 0), (1, 3, 1))
+    scene = primitives.combine([(rv, rf, SceneObject("Room", KIND_SOLID)), (bv, bf, SceneObject("Box", KIND_SOLID)),
+                                (pv, pf, SceneObject("Banner", KIND_SHEET))])
+    lo, hi = picture_range(scene, cam)
+    half = cam.distance * np.tan(np.radians(nearclip.FIELD_OF_VIEW_DEG / 2))
+    assert np.all(lo >= -half - 1e-9) and np.all(hi <= half + 1e-9)
+    box_verts = np.unique(scene.triangles[np.isin(scene.tri_face, np.nonzero(scene.face_object == 1)[0])])
+    box = cam.project(scene.vertices[box_verts])
+    assert np.max(box.max(axis=0) - box.min(axis=0)) > 0.05 * np.max(hi - lo)
+
+
+def test_nothing_in_the_field_of_view_is_a_one_line_input_error():
+    # Beside a unit box, looking past it: part of it is behind the eye, the rest far off to the side.
+    cam = Camera.perspective((2.0, 0.5, 0.5), (2.0, 5.0, 0.5))
+    with pytest.raises(InputError, match="field of view") as ei:
+        picture_range(primitives.box(), cam)
+    assert "\n" not in str(ei.value)
