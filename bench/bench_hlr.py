@@ -25,21 +25,13 @@ if ROOT not in sys.path:
 
 from AppelWorkbench.engine import primitives, shadows, visibility  # noqa: E402
 from AppelWorkbench.engine.scene import Camera, Light, Scene, SceneObject  # noqa: E402
+from bench.timing import median_time  # noqa: E402
 
 MODELS = os.path.join(os.path.dirname(ROOT), "shared", "models")
 if not os.path.isdir(MODELS):
     MODELS = "/work/shared/models"
 RESULTS = os.path.join(ROOT, "bench", "results", "hlr.json")
 VIEWS = [((1, 1, 1), (0, 0, 1)), ((1, -1, 0.5), (0, 0, 1)), ((0, 0, 1), (0, 1, 0)), ((-1, -2, 0.7), (0, 0, 1))]
-
-
-def median_time(fn, repeats):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def view_aligned(FreeCAD, shape, camera, lin):

@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import json
 import os
-import statistics
 import sys
-import time
 
 import numpy as np
 
@@ -24,17 +22,9 @@ if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
 from bench.models import AS1  # noqa: E402
+from bench.timing import median_time  # noqa: E402
 
 RESULTS = os.path.join(ROOT, "bench", "results", "nearclip.json")
-
-
-def median_time(fn, repeats=3):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def directed(a, b):
