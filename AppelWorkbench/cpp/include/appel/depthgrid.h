@@ -30,21 +30,15 @@ class DepthGrid {
              const std::vector<int32_t>& ids, const std::vector<std::array<double, 5>>& plane, double margin,
              double pad, double perCell = 2.0) {
     const size_t n = ids.size();
-    bounds_ = Box2();
+    Box2 bounds;
     for (int32_t t : ids)
-      for (int k = 0; k < 3; ++k) bounds_.Add(sv[tri[t][k]].x, sv[tri[t][k]].y);
+      for (int k = 0; k < 3; ++k) bounds.Add(sv[tri[t][k]].x, sv[tri[t][k]].y);
     stamp_.assign(n, 0);
     epoch_ = 0;
     entries_.clear();
-    if (n == 0) { nx_ = ny_ = 1; start_.assign(2, 0); return; }
-    bounds_.x0 -= pad; bounds_.y0 -= pad; bounds_.x1 += pad; bounds_.y1 += pad;
-    const double w = std::max(bounds_.x1 - bounds_.x0, 1e-300), h = std::max(bounds_.y1 - bounds_.y0, 1e-300);
-    const double cells = std::max(1.0, std::min(4.0e6, n / perCell));
-    double cs = std::sqrt(w * h / cells);
-    if (!(cs > 0)) cs = std::max(w, h);
-    nx_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(w / cs))));
-    ny_ = std::max(1, std::min(4096, static_cast<int>(std::ceil(h / cs))));
-    sx_ = nx_ / w; sy_ = ny_ / h;
+    if (n == 0) { g_.Single(bounds); start_.assign(2, 0); return; }
+    bounds.x0 -= pad; bounds.y0 -= pad; bounds.x1 += pad; bounds.y1 += pad;
+    g_.Fit(bounds, n, perCell);
     // One geometric pass into (cell, entry) pairs, then a counting sort by cell.
     std::vector<std::pair<uint32_t, Entry>> raw;
     raw.reserve(4 * n);
@@ -52,7 +46,7 @@ class DepthGrid {
       ForTriangleCells(sv, tri[ids[k]], plane[ids[k]], margin, pad, true, [&](size_t c, double zlo, double zhi) {
         raw.push_back({static_cast<uint32_t>(c), Entry{static_cast<uint32_t>(k), Down(zlo), Up(zhi)}});
       });
-    start_.assign(static_cast<size_t>(nx_) * ny_ + 1, 0);
+    start_.assign(g_.Cells() + 1, 0);
     for (const auto& r : raw) ++start_[r.first + 1];
     for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
     entries_.resize(raw.size());
@@ -71,48 +65,25 @@ class DepthGrid {
   template <typename F>
   void VisitSegment(const Point3& a, const Point3& b, double pad, double zBelow, double zAbove, F&& f) {
     if (entries_.empty()) return;
-    const bool byX = std::fabs(b.x - a.x) * sx_ >= std::fabs(b.y - a.y) * sy_;
-    // u: the major axis, v: the minor one.
-    const double au = byX ? a.x : a.y, bu = byX ? b.x : b.y, av = byX ? a.y : a.x, bv = byX ? b.y : b.x;
-    const double du = bu - au, dv = bv - av, dz = b.z - a.z;
-    const double u0 = std::min(au, bu) - pad, u1 = std::max(au, bu) + pad;
-    const double origU = byX ? bounds_.x0 : bounds_.y0, scaleU = byX ? sx_ : sy_;
-    const int nU = byX ? nx_ : ny_;
-    if (u1 < origU || u0 > (byX ? bounds_.x1 : bounds_.y1)) return;
-    const int c0 = CellOf((u0 - origU) * scaleU, nU), c1 = CellOf((u1 - origU) * scaleU, nU);
-    for (int c = c0; c <= c1; ++c) {
-      // The part of the segment inside this slab (the first and last slabs reach to the ends).
-      double s0 = 0, s1 = 1;
-      if (du != 0) {
-        const double lo = c == c0 ? u0 : origU + c / scaleU, hi = c == c1 ? u1 : origU + (c + 1) / scaleU;
-        double r0 = (lo - au) / du, r1 = (hi - au) / du;
-        if (r0 > r1) std::swap(r0, r1);
-        s0 = std::max(0.0, r0); s1 = std::min(1.0, r1);
-        if (s0 > s1) continue;
-      }
-      const double va = av + s0 * dv, vb = av + s1 * dv, za = a.z + s0 * dz, zb = a.z + s1 * dz;
+    const double dz = b.z - a.z;
+    g_.ForSegmentCells(a.x, a.y, b.x, b.y, pad, [&](size_t cell, double s0, double s1) {
+      const double za = a.z + s0 * dz, zb = a.z + s1 * dz;
       const double zl = std::min(za, zb) + zBelow, zh = std::max(za, zb) + zAbove;
-      const double vlo = std::min(va, vb) - pad, vhi = std::max(va, vb) + pad;
-      int r0, r1;
-      if (byX) { r0 = Row(vlo); r1 = Row(vhi); if (vhi < bounds_.y0 || vlo > bounds_.y1) continue; }
-      else { r0 = Col(vlo); r1 = Col(vhi); if (vhi < bounds_.x0 || vlo > bounds_.x1) continue; }
-      for (int r = r0; r <= r1; ++r) {
-        const size_t cell = byX ? static_cast<size_t>(r) * nx_ + c : static_cast<size_t>(c) * nx_ + r;
-        for (uint32_t k = start_[cell]; k < start_[cell + 1]; ++k) {
-          const Entry& e = entries_[k];
-          if (e.zhi < zl || e.zlo > zh) continue;
-          if (stamp_[e.item] != epoch_) { stamp_[e.item] = epoch_; f(e.item); }
-        }
+      for (uint32_t k = start_[cell]; k < start_[cell + 1]; ++k) {
+        const Entry& e = entries_[k];
+        if (e.zhi < zl || e.zlo > zh) continue;
+        if (stamp_[e.item] != epoch_) { stamp_[e.item] = epoch_; f(e.item); }
       }
-    }
+    });
   }
 
   /// Calls f(item) once for every triangle listed in the cell of (x, y) whose depth range there
   /// reaches zmin (a ray count: only triangles that may be in front of a point at depth zmin).
   template <typename F>
   void VisitPoint(double x, double y, double zmin, F&& f) const {
-    if (entries_.empty() || x < bounds_.x0 || x > bounds_.x1 || y < bounds_.y0 || y > bounds_.y1) return;
-    const size_t c = static_cast<size_t>(Row(y)) * nx_ + Col(x);
+    const Box2& bb = g_.bounds;
+    if (entries_.empty() || x < bb.x0 || x > bb.x1 || y < bb.y0 || y > bb.y1) return;
+    const size_t c = g_.Cell(g_.Col(x), g_.Row(y));
     for (uint32_t k = start_[c]; k < start_[c + 1]; ++k)
       if (entries_[k].zhi >= zmin) f(entries_[k].item);
   }
@@ -130,21 +101,6 @@ class DepthGrid {
     if (static_cast<double>(f) < v) f = static_cast<float>(static_cast<double>(f) + std::fabs(static_cast<double>(f)) * 0x1p-22 + 0x1p-126);
     return f;
   }
-  /// floor(v) clamped to [0, n - 1] (NaN to 0), without a floor call.
-  static int CellOf(double v, int n) {
-    if (!(v >= 0)) return 0;
-    return v >= n ? n - 1 : static_cast<int>(v);
-  }
-  int Col(double x) const { return CellOf((x - bounds_.x0) * sx_, nx_); }
-  int Row(double y) const { return CellOf((y - bounds_.y0) * sy_, ny_); }
-
-  template <typename F>
-  void ForCells(const Box2& b, F&& f) const {
-    const int i0 = Col(b.x0), i1 = Col(b.x1), j0 = Row(b.y0), j1 = Row(b.y1);
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) f(static_cast<size_t>(j) * nx_ + i);
-  }
-
   /// put(cell, zlo, zhi) for every cell the triangle may overlap (conservative: row by row, the
   /// triangle's x-range within the row's band, widened by pad), with its depth range over that
   /// part: the plane at the corners of the part when the plane is not steep, always within the
@@ -173,9 +129,9 @@ class DepthGrid {
       slope[k] = horiz[k] ? 0 : (v.x - u.x) / (v.y - u.y);
       hx0[k] = std::min(u.x, v.x); hx1[k] = std::max(u.x, v.x);
     }
-    const int j0 = Row(by0 - pad), j1 = Row(by1 + pad);
+    const int j0 = g_.Row(by0 - pad), j1 = g_.Row(by1 + pad);
     for (int j = j0; j <= j1; ++j) {
-      const double ylo = std::max(by0, bounds_.y0 + j / sy_) - pad, yhi = std::min(by1, bounds_.y0 + (j + 1) / sy_) + pad;
+      const double ylo = std::max(by0, g_.bounds.y0 + j / g_.sy) - pad, yhi = std::min(by1, g_.bounds.y0 + (j + 1) / g_.sy) + pad;
       double xlo = bx0, xhi = bx1;
       if (j0 != j1) {
         // The triangle's x-range within the band [ylo, yhi]: over each edge's part inside the band.
@@ -192,27 +148,25 @@ class DepthGrid {
         xlo = std::max(xlo, bx0); xhi = std::min(xhi, bx1);
       }
       xlo -= pad; xhi += pad;
-      const int i0 = Col(xlo), i1 = Col(xhi);
+      const int i0 = g_.Col(xlo), i1 = g_.Col(xhi);
       for (int i = i0; i <= i1; ++i) {
         double zlo = 0, zhi = 0;
         if (withDepth) {
           zlo = zt0; zhi = zt1;
           if (usePlane) {
-            const double cx0 = std::max(xlo, bounds_.x0 + i / sx_), cx1 = std::min(xhi, bounds_.x0 + (i + 1) / sx_);
+            const double cx0 = std::max(xlo, g_.bounds.x0 + i / g_.sx), cx1 = std::min(xhi, g_.bounds.x0 + (i + 1) / g_.sx);
             const double ax0 = al * cx0, ax1 = al * cx1, by0v = be * ylo, by1v = be * yhi;
             zlo = std::max(zlo, ga + std::min(ax0, ax1) + std::min(by0v, by1v));
             zhi = std::min(zhi, ga + std::max(ax0, ax1) + std::max(by0v, by1v));
           }
           zlo -= margin; zhi += margin;
         }
-        put(static_cast<size_t>(j) * nx_ + i, zlo, zhi);
+        put(g_.Cell(i, j), zlo, zhi);
       }
     }
   }
 
-  Box2 bounds_;
-  int nx_ = 1, ny_ = 1;
-  double sx_ = 1, sy_ = 1;
+  GridFrame g_;
   std::vector<uint32_t> start_, stamp_;
   std::vector<Entry> entries_;
   uint32_t epoch_ = 0;
