@@ -479,6 +479,47 @@ int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclu
   return best;
 }
 
+int32_t ViewMesh::NextBehindBeside(const Point3& a, const Point3& b, double t, const Point3& inner,
+                                   const int32_t* exclude, int nExclude) {
+  const Point3 p = a + (b - a) * t;
+  Box2 q; q.Add(p.x, p.y);
+  int32_t best = -1;
+  double bestZ = 0;
+  EnsureAllGrid();
+  allGrid_.Query(q, [&](uint32_t k) {
+    const int32_t tr = allIds_[k];
+    const Box2& bx = triBox_[tr];
+    if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
+    if (Excluded(triFace_[tr], exclude, nExclude)) return;
+    const std::array<int32_t, 3>& v = tri_[tr];
+    for (int j = 0; j < 3; ++j) {
+      const int32_t u = v[j], w = v[(j + 1) % 3];
+      const Point3 &c0 = sv_[u], &c1 = sv_[w];
+      int s;
+      if (Orient2dFast(c0.x, c0.y, c1.x, c1.y, a.x, a.y) == 0 && Orient2dFast(c0.x, c0.y, c1.x, c1.y, b.x, b.y) == 0)
+        s = -Orient2dFast(c0.x, c0.y, c1.x, c1.y, inner.x, inner.y);  // edge on the contour's line
+      else
+        s = u > w ? SideOnLine(c1, c0, true, a, b, t) : SideOnLine(c0, c1, false, a, b, t);
+      if (s <= 0) return;
+    }
+    const double z = PlaneDepth(tr, p.x, p.y);
+    if (!(z < p.z - depthTol_)) return;  // not behind p
+    if (best < 0 || z > bestZ) { best = tr; bestZ = z; }
+  });
+  return best;
+}
+
+const Point3& ViewMesh::ContourInner(const ContourEdge& c) const {
+  int weight = 0;
+  for (uint32_t k = c.triBegin; k < c.triEnd; ++k) weight += contourSide_[k];
+  for (uint32_t k = c.triBegin; k < c.triEnd; ++k) {
+    if (contourSide_[k] * weight <= 0) continue;
+    const std::array<int32_t, 3>& v = tri_[contourTri_[k]];
+    for (int j = 0; j < 3; ++j) if (v[j] != c.v0 && v[j] != c.v1) return sv_[v[j]];
+  }
+  return sv_[c.v0];  // not reached: a contour has a nonzero weight
+}
+
 bool ViewMesh::ClipToTriangle(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi) const {
   double zlo, zhi;
   return ClipWithDepth(t, a, b, lo, hi, &zlo, &zhi);

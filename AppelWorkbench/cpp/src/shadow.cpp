@@ -1,5 +1,6 @@
 // Shadow outlines: exact (QI from the light, then from the eye) and segment by segment (Appel Fig. 7).
 #include "appel/shadow.h"
+#include "appel/predicates.h"
 
 #include <algorithm>
 #include <cmath>
@@ -45,11 +46,15 @@ ShadowResult ShadowOutlinesExact(const MeshInput& mesh, const ViewFrame& eye, co
   std::vector<int32_t> faces, near;
   std::vector<double> breaks;
   for (const ContourEdge& c : lm.contours()) {
-    // Shadow-casting line: a contour seen from the light; only its runs the light sees cast (QI 0).
+    // Shadow-casting line: a contour seen from the light; only its runs the light sees cast (QI 0),
+    // by the sweep (a caster that pierces or lies in touching surfaces, a shaft in a bore, is counted
+    // right there; the walk's propagation went negative on as1's shafts and lost their shadows).
     lm.EdgeFaces(c.v0, c.v1, &faces);
     const Point3 &a = sv[c.v0], &b = sv[c.v1];
+    const Point3& inner = lm.ContourInner(c);
+    const double ab2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
     ++out.casters;
-    for (const QiPiece& piece : lm.Walk(a, b, faces.data(), static_cast<int>(faces.size()), c.v0, c.v1, nullptr)) {
+    for (const QiPiece& piece : lm.Sweep(a, b, faces.data(), static_cast<int>(faces.size()))) {
       if (piece.qi != 0) continue;
       // Split the run where the nearest surface behind it changes (ends of the receivers' projections).
       const Point3 p0 = a + (b - a) * piece.t0, p1 = a + (b - a) * piece.t1;
@@ -59,14 +64,25 @@ ShadowResult ShadowOutlinesExact(const MeshInput& mesh, const ViewFrame& eye, co
       for (int32_t t : near) {
         double lo = piece.t0, hi = piece.t1;
         if (lm.ClipToTriangle(t, a, b, &lo, &hi)) { breaks.push_back(lo); breaks.push_back(hi); }
+        // A triangle with a vertex on the contour's line (an edge along it: a face edge-on to the light)
+        // may receive on the outer side only, which the clip (the displaced line) does not see: its
+        // vertices there bound that interval.
+        for (int32_t v : lm.Tri(t)) {
+          const Point3& w = sv[v];
+          if (Orient2d(a.x, a.y, b.x, b.y, w.x, w.y) != 0) continue;
+          const double s = ((w.x - a.x) * (b.x - a.x) + (w.y - a.y) * (b.y - a.y)) / ab2;
+          if (s > piece.t0 && s < piece.t1) breaks.push_back(s);
+        }
       }
       std::sort(breaks.begin(), breaks.end());
       breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
       for (size_t k = 0; k + 1 < breaks.size(); ++k) {
         const double s0 = breaks[k], s1 = breaks[k + 1];
         if (s1 - s0 <= 1e-12) continue;
-        const Point3 m = a + (b - a) * (0.5 * (s0 + s1));
-        const int32_t r = lm.NextBehind(m, faces.data(), static_cast<int>(faces.size()));
+        // The receiver: the nearest surface behind the run's midpoint just outside the caster (the
+        // light passes the contour there), so a surface grazed along the contour's line counts only
+        // on that side.
+        const int32_t r = lm.NextBehindBeside(a, b, 0.5 * (s0 + s1), inner, faces.data(), static_cast<int>(faces.size()));
         if (r < 0 || !lm.TriHiding(r)) continue;  // into the void, or onto a side the light does not see
         const Point3 q0 = a + (b - a) * s0, q1 = a + (b - a) * s1;
         const Point3 w0 = light.FromScreen(Point3(q0.x, q0.y, lm.PlaneDepth(r, q0.x, q0.y)));
@@ -93,15 +109,20 @@ ShadowResult ShadowOutlinesSegments(const MeshInput& mesh, const ViewFrame& eye,
     ++out.casters;
     // Step 1: subdivide the shadow-casting line into segments KM of at most the segment length.
     const Point3 A = V(c.v0), B = V(c.v1);
+    const Point3 &a = lm.screen()[c.v0], &b = lm.screen()[c.v1];
+    const Point3& inner = lm.ContourInner(c);
+    const double ab2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
     const int n = std::max(1, static_cast<int>(std::ceil(Length(B - A) / segmentLength)));
     for (int k = 0; k < n; ++k) {
       const Point3 K = A + (B - A) * (double(k) / n), M = A + (B - A) * (double(k + 1) / n);
       Point3 sk, sm, smid;
       light.ToScreen(K, &sk); light.ToScreen(M, &sm); light.ToScreen((K + M) * 0.5, &smid);
       // Step 2: the segment casts a shadow only if the light reaches its midpoint.
-      if (lm.CountHiding(smid, faces.data(), nf) > 0) { ++out.dropped; continue; }
-      // Step 3: the next surface behind the midpoint along the light ray.
-      const int32_t r = lm.NextBehind(smid, faces.data(), nf);
+      // (decided on the contour's screen line at the midpoint's parameter, with the walk's tie rule)
+      const double tm = ((smid.x - a.x) * (b.x - a.x) + (smid.y - a.y) * (b.y - a.y)) / ab2;
+      if (lm.CountHidingOnLine(a, b, tm, faces.data(), nf) > 0) { ++out.dropped; continue; }
+      // Step 3: the next surface behind the midpoint along the light ray, just outside the caster.
+      const int32_t r = lm.NextBehindBeside(a, b, tm, inner, faces.data(), nf);
       if (r < 0) continue;
       // Step 4: drop it if the receiving side is seen from its shadow side.
       if (!lm.TriHiding(r)) { ++out.dropped; continue; }

@@ -140,6 +140,15 @@ class ViewMesh {
   /// out; -1 if none. Used for "the next surface behind" from a light (Appel Fig. 7).
   int32_t NextBehind(const Point3& p, const int32_t* exclude, int nExclude);
 
+  /// NextBehind at the point a + t (b - a) of the contour a-b, displaced off the contour to the side
+  /// away from the screen point `inner` (its casting surface's side): a triangle with an edge on the
+  /// contour's line (a face seen edge-on, a ray grazing an edge) receives the shadow only if it lies on
+  /// that outer side, where the light passes the caster. Other edges as InsideOnLine (the tie rule).
+  int32_t NextBehindBeside(const Point3& a, const Point3& b, double t, const Point3& inner, const int32_t* exclude,
+                           int nExclude);
+  /// A screen vertex of a hiding triangle at contour c on the side its weight counts (the hiding side).
+  const Point3& ContourInner(const ContourEdge& c) const;
+
   /// Triangles seen at all (either side) whose projected bounding box meets `box`.
   void TrianglesNear(const Box2& box, std::vector<int32_t>* out);
 
