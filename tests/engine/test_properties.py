@@ -40,10 +40,9 @@ def profile(n):
 # Known engine behaviour, reported to the owners (docs/robustness.md); strict, so a fix shows up.
 KNOWN = {
     ("rigid", "light-rays"): "random light rays are drawn in the world frame: a rotation changes the sample",
-    ("rigid", "cutting-planes"): "shadow outlines (engine/shadows.py) change length under a rigid motion "
-                                 "(16.83 vs 18.38); the symbols agree",
-    ("rigid", "lines"): "shadow outlines (engine/shadows.py) change length under a rigid motion (1.37 vs 1.60)",
-    ("rigid", "points"): "shadow outlines (engine/shadows.py) change length under a rigid motion (1.67 vs 3.03)",
+    # (the shadow outlines' part of these was fixed: receivers chosen beside the caster, not by the tie rule)
+    ("rigid", "lines"): "the hidden layer (QI >= 1) changes length under a rigid motion (5.82 vs 6.36)",
+    ("rigid", "points"): "a hidden-layer piece (QI >= 1) moves by 0.3 under a rigid motion",
     ("qi", "lines"): "a visible piece (QI 0) where the direct ray count at its midpoint is 1; reported to lines",
     ("qi", "light-rays"): "the same lines QI disagreement (light-rays draws the lines method's outline)",
     ("tiny", "points"): "the visible outline's length changes by 1.4% under a 1e-9 vertex move (lines outline)",
@@ -213,7 +212,7 @@ def test_rigid_motion_changes_nothing(method, case, R, T):
 @profile(6)
 @given(case=scenes(), R=rotations(), T=st.tuples(*(st.floats(-50, 50) for _ in range(3))))
 def test_rigid_motion_keeps_every_symbol(method, case, R, T):
-    """The symbols alone (the lines' rigid-motion check above is a known failure of the shadow outlines):
+    """The symbols alone (the lines' rigid-motion check above is a known failure of the hidden layer):
     every site's face, lit state and H, point lights' falloff included."""
     scene, camera, lights = case
     assert_same_sites(run(scene, camera, lights, method), run(*transformed(scene, camera, lights, R, np.asarray(T)),

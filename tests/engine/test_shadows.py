@@ -90,3 +90,23 @@ def test_bad_shadow_method_or_segment_length_is_an_input_error():
         shadows.shadow_outlines(scene, EYE, [Light(direction=LIGHT)], method="rays")
     with pytest.raises(InputError, match="positive"):
         shadows.shadow_outlines(scene, EYE, [Light(direction=LIGHT)], method="segments", segment_length=0)
+
+
+def test_lamp_in_the_plane_of_a_box_face_keeps_the_shadow_line_along_it():
+    """A point lamp at (-2, 1, 3) sees the box's +y face edge-on: the top edge y = 1 casts the plate
+    line y = 1, x 1..2.5, with the light grazing the box's +x/+y edge. The exact method chose that
+    grazed +x face (unlit) as the receiver and dropped the line; the receiver is now taken just
+    outside the caster. Checked against the core's segments and the ray-engine segments."""
+    from AppelWorkbench.engine import rayshadows
+
+    scene = primitives.box_on_plate()
+    lamp, seg = Light(position=(-2.0, 1.0, 3.0)), 0.01
+    ex = shadows.shadow_outline_pieces(scene, EYE, lamp, method="exact")
+    m = ex["model"]
+    on_line = (np.abs(m[:, [1, 4]] - 1.0) < 1e-9).all(axis=1) & (np.abs(m[:, [2, 5]]) < 1e-9).all(axis=1)
+    # From EYE the box hides x < 1.1 of that line (its +y top edge is in front of it there).
+    assert np.abs(m[on_line][:, [0, 3]].max() - 2.5) < 1e-9 and m[on_line][:, [0, 3]].min() < 1.2
+    cs = shadows.shadow_outline_pieces(scene, EYE, lamp, method="segments", segment_length=seg)["xy"]
+    rs = rayshadows.shadow_outline_pieces(scene, EYE, lamp, seg)["xy"]
+    assert hausdorff(ex["xy"], cs, seg) <= seg
+    assert hausdorff(ex["xy"], rs, seg) <= seg
