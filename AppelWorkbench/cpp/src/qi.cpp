@@ -461,7 +461,8 @@ bool ViewMesh::InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double
   return true;
 }
 
-int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclude) {
+template <typename Inside>
+int32_t ViewMesh::NearestBehind(const Point3& p, const int32_t* exclude, int nExclude, Inside&& inside) {
   Box2 q; q.Add(p.x, p.y);
   int32_t best = -1;
   double bestZ = 0;
@@ -471,7 +472,7 @@ int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclu
     const Box2& b = triBox_[t];
     if (p.x < b.x0 || p.x > b.x1 || p.y < b.y0 || p.y > b.y1) return;
     if (Excluded(triFace_[t], exclude, nExclude)) return;
-    if (!InsideDisplaced(t, p.x, p.y)) return;
+    if (!inside(t)) return;
     const double z = PlaneDepth(t, p.x, p.y);
     if (!(z < p.z - depthTol_)) return;  // not behind p
     if (best < 0 || z > bestZ) { best = t; bestZ = z; }
@@ -479,18 +480,13 @@ int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclu
   return best;
 }
 
+int32_t ViewMesh::NextBehind(const Point3& p, const int32_t* exclude, int nExclude) {
+  return NearestBehind(p, exclude, nExclude, [&](int32_t t) { return InsideDisplaced(t, p.x, p.y); });
+}
+
 int32_t ViewMesh::NextBehindBeside(const Point3& a, const Point3& b, double t, const Point3& inner,
                                    const int32_t* exclude, int nExclude) {
-  const Point3 p = a + (b - a) * t;
-  Box2 q; q.Add(p.x, p.y);
-  int32_t best = -1;
-  double bestZ = 0;
-  EnsureAllGrid();
-  allGrid_.Query(q, [&](uint32_t k) {
-    const int32_t tr = allIds_[k];
-    const Box2& bx = triBox_[tr];
-    if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
-    if (Excluded(triFace_[tr], exclude, nExclude)) return;
+  return NearestBehind(a + (b - a) * t, exclude, nExclude, [&](int32_t tr) {
     const std::array<int32_t, 3>& v = tri_[tr];
     for (int j = 0; j < 3; ++j) {
       const int32_t u = v[j], w = v[(j + 1) % 3];
@@ -500,13 +496,10 @@ int32_t ViewMesh::NextBehindBeside(const Point3& a, const Point3& b, double t, c
         s = -Orient2dFast(c0.x, c0.y, c1.x, c1.y, inner.x, inner.y);  // edge on the contour's line
       else
         s = u > w ? SideOnLine(c1, c0, true, a, b, t) : SideOnLine(c0, c1, false, a, b, t);
-      if (s <= 0) return;
+      if (s <= 0) return false;
     }
-    const double z = PlaneDepth(tr, p.x, p.y);
-    if (!(z < p.z - depthTol_)) return;  // not behind p
-    if (best < 0 || z > bestZ) { best = tr; bestZ = z; }
+    return true;
   });
-  return best;
 }
 
 const Point3& ViewMesh::ContourInner(const ContourEdge& c) const {

@@ -181,6 +181,10 @@ class ViewMesh {
     return false;
   }
   bool InsideDisplaced(int32_t t, double px, double py) const;
+  /// The nearest triangle strictly behind p in p's grid cells, faces in `exclude` left out, among those
+  /// inside(t) accepts (NextBehind, NextBehindBeside); -1 if none.
+  template <typename Inside>
+  int32_t NearestBehind(const Point3& p, const int32_t* exclude, int nExclude, Inside&& inside);
   /// The point a + t (b - a) of the displaced line a-b inside the projection of triangle tr (the tie rule).
   bool InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double t) const;
   int64_t EdgeKeyIndex(int32_t u, int32_t v) const;
