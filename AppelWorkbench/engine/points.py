@@ -84,6 +84,12 @@ def outline_lines(ctx, rays: RayScene):
             seg_h, kept_h = edge_segments(scene, camera, np.setdiff1d(ids, front))
             ctx.lines[LAYER_HIDDEN] = seg_h
             ctx.line_attrs[LAYER_HIDDEN] = {"edge": kept_h}
+        if visible_lines is not None:
+            # Coincident edges (an edge-on face's, a hidden one under a visible one) are drawn once.
+            from .visibility import drawn_once
+            once = drawn_once({k: ctx.lines[k] for k in (LAYER_OUTLINE, LAYER_HIDDEN) if k in ctx.lines},
+                              ctx.line_attrs, 1e-9 * max(1.0, 2.0 * scene.radius()))
+            ctx.lines.update(once[0]), ctx.line_attrs.update(once[1])
         ctx.notes.append("outline: front-facing material lines (hidden-line removal skipped by the plan)")
         return
     step = ctx.spacing_model / OUTLINE_SAMPLES_PER_SPACING

@@ -129,45 +129,114 @@ def direct_qi(scene: Scene, camera: Camera, points, exclude=None, depth_toleranc
     return counts
 
 
-def covered_once(segs, tol):
-    """Mask of segments to keep so that collinear overlapping runs are drawn once (a box seen straight
-    from above has its bottom edges exactly under its top edges): on each supporting line, the parts
-    of a segment already covered by earlier ones are dropped, and a segment left with less than tol
-    of its length is dropped whole. Returns (segments, keep-index) with partly covered ones trimmed."""
+def covered_once(segs, tol, rank=None):
+    """Segments to keep so that collinear overlapping runs are drawn once (a box seen straight from
+    above has its bottom edges exactly under its top edges; an unwelded box has every edge twice; the
+    edges of a face seen edge-on all fall on one line). On each supporting line the parts of a segment
+    already covered are dropped, and a part not longer than tol is dropped whole. With rank (M,) the
+    lower rank is drawn first: pass the layer order (visible, hidden, hidden2) and a hidden line that
+    coincides with a visible one is left out there (one line, solid if either is visible).
+    Returns (segments (K,4), index (K,) of the segment each came from), in the input's order: a
+    segment partly covered comes back trimmed, or in two pieces when covered in its middle."""
     segs = np.asarray(segs, float).reshape(-1, 4)
     if len(segs) == 0:
         return segs, np.zeros(0, int)
+    rank = np.zeros(len(segs), int) if rank is None else np.asarray(rank, int)
     d = segs[:, 2:] - segs[:, :2]
     L = np.linalg.norm(d, axis=1)
-    u = d / np.where(L > 0, L, 1)[:, None]
-    flip = (u[:, 0] < 0) | ((u[:, 0] == 0) & (u[:, 1] < 0))
-    u[flip] *= -1
-    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
-    c = np.einsum("ij,ij->i", n, segs[:, :2])
-    ang = np.arctan2(u[:, 1], u[:, 0])
-    key_a = np.round(ang / 1e-9).astype(np.int64)
-    key_c = np.round(c / tol).astype(np.int64)
-    s0 = np.einsum("ij,ij->i", u, segs[:, :2])
-    s1 = np.einsum("ij,ij->i", u, segs[:, 2:])
-    lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    line = _supporting_lines(segs, d, L, tol)
+    order = np.lexsort((rank, line))
+    cuts = np.nonzero(np.diff(line[order]))[0] + 1
     out, idx = [], []
-    groups = {}
-    for i in range(len(segs)):
-        groups.setdefault((key_a[i], key_c[i]), []).append(i)
-    for members in groups.values():
+    for members in np.split(order, cuts):
         if len(members) == 1:
-            out.append(segs[members[0]]); idx.append(members[0]); continue
-        members.sort(key=lambda i: lo[i])
-        reach = -np.inf
-        for i in members:
-            a, b = max(lo[i], reach), hi[i]
-            if b - a > tol:
-                p0 = segs[i, :2] + u[i] * (a - s0[i])
-                p1 = segs[i, :2] + u[i] * (b - s0[i])
-                out.append(np.concatenate([p0, p1])); idx.append(i)
-            reach = max(reach, b)
-    order = np.argsort(idx, kind="stable")
-    return np.asarray(out)[order], np.asarray(idx)[order]
+            out.append(segs[members[0]]), idx.append(members[0])
+            continue
+        i0 = members[0]
+        u = d[i0] / L[i0] if L[i0] > 0 else np.array([1.0, 0.0])
+        s0, s1 = segs[members, :2] @ u, segs[members, 2:] @ u
+        lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
+        covered = []   # disjoint sorted intervals already drawn on this line
+        for k in sorted(range(len(members)), key=lambda k: (rank[members[k]], lo[k])):
+            i, span = members[k], s1[k] - s0[k]
+            for a, b in _subtract(lo[k], hi[k], covered):
+                if b - a > tol:
+                    # The kept part's ends on the segment itself (a piece never leaves its edge).
+                    ta, tb = sorted(((a - s0[k]) / span, (b - s0[k]) / span))
+                    out.append(np.concatenate([segs[i, :2] + ta * d[i], segs[i, :2] + tb * d[i]])), idx.append(i)
+            covered = _union(covered, lo[k], hi[k])
+    back = np.argsort(idx, kind="stable")
+    return np.asarray(out).reshape(-1, 4)[back], np.asarray(idx, int)[back]
+
+
+def _supporting_lines(segs, d, L, tol):
+    """A label per segment, equal for segments on one line: the direction angle on the half circle
+    [0, pi) (a segment and its reverse share one) within 1e-9, then the offset along the normal within
+    tol. Both are clustered at gaps between sorted neighbours, so no rounding boundary splits a line;
+    angles just below pi join those just above 0."""
+    ang = np.where(L > 0, np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi), 0.0)
+    by_ang = np.argsort(ang, kind="stable")
+    a = ang[by_ang]
+    group = np.empty(len(ang), np.int64)
+    group[by_ang] = np.concatenate([[0], np.cumsum(np.diff(a) > 1e-9)])
+    if group.max() > 0 and a[0] + np.pi - a[-1] <= 1e-9:
+        group[group == group.max()] = 0
+    # One reference normal per direction group: its first member's (antiparallel members agree).
+    first = np.full(group.max() + 1, -1)
+    for i in by_ang[::-1]:
+        first[group[i]] = i
+    ref = first[group]
+    u = d[ref] / np.where(L[ref] > 0, L[ref], 1.0)[:, None]
+    u[L[ref] == 0] = (1.0, 0.0)
+    c = -u[:, 1] * segs[:, 0] + u[:, 0] * segs[:, 1]
+    by_c = np.lexsort((c, group))
+    new = np.concatenate([[0], (np.diff(group[by_c]) != 0) | (np.diff(c[by_c]) > tol)])
+    line = np.empty(len(c), np.int64)
+    line[by_c] = np.cumsum(new)
+    return line
+
+
+def _subtract(a, b, covered):
+    """Parts of [a, b] outside the disjoint sorted intervals covered."""
+    parts = []
+    for lo, hi in covered:
+        if hi <= a or lo >= b:
+            continue
+        if lo > a:
+            parts.append((a, lo))
+        a = max(a, hi)
+    if b > a:
+        parts.append((a, b))
+    return parts
+
+
+def _union(covered, a, b):
+    """covered with [a, b] added, still disjoint and sorted."""
+    keep = [(lo, hi) for lo, hi in covered if hi < a or lo > b]
+    for lo, hi in covered:
+        if not (hi < a or lo > b):
+            a, b = min(a, lo), max(b, hi)
+    return sorted(keep + [(a, b)])
+
+
+def drawn_once(lines, attrs, tol, order=(LAYER_OUTLINE, LAYER_HIDDEN, LAYER_HIDDEN_DEEP)):
+    """(lines, attrs) (dict layer -> (M,4) segments, dict layer -> {name: (M,) array}) with coincident
+    runs drawn once across the layers (covered_once), the earlier layer in order first: one line
+    where drawn edges coincide, visible if either is visible there. Layers not in order are kept."""
+    names = [n for n in order if n in lines]
+    if not names:
+        return lines, attrs
+    segs = [np.asarray(lines[n], float).reshape(-1, 4) for n in names]
+    rank = np.concatenate([np.full(len(sg), r) for r, sg in enumerate(segs)])
+    start = np.concatenate([[0], np.cumsum([len(sg) for sg in segs])])
+    kept, k = covered_once(np.concatenate(segs), tol, rank=rank)
+    lines, attrs = dict(lines), dict(attrs)
+    for r, n in enumerate(names):
+        on = rank[k] == r
+        lines[n] = kept[on]
+        if n in attrs:
+            attrs[n] = {key: np.asarray(v)[k[on] - start[r]] for key, v in attrs[n].items()}
+    return lines, attrs
 
 
 def screen_points(camera: Camera, points):
@@ -186,17 +255,16 @@ def visible_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, chec
 
 def layered_lines(scene: Scene, camera: Camera, hidden=True, tangent=False, check_every=None, depth_tolerance=None):
     """(dict layer -> (M,4) segments, dict layer -> attrs {edge, qi}, core stats).
-    Collinear overlapping runs of one layer are drawn once (covered_once)."""
+    Collinear overlapping runs are drawn once, on the layer of the least hidden (covered_once)."""
     p = hidden_line_pieces(scene, camera, tangent=tangent, check_every=check_every, depth_tolerance=depth_tolerance)
     lines, attrs = {}, {}
     layers = [(LAYER_OUTLINE, p["qi"] == 0)]
     if hidden:
         layers += [(LAYER_HIDDEN, p["qi"] == 1), (LAYER_HIDDEN_DEEP, p["qi"] >= 2)]
-    tol = 1e-9 * max(1.0, 2.0 * scene.radius())
     for name, keep in layers:
-        segs, k = covered_once(p["xy"][keep], tol)
-        lines[name] = segs
-        attrs[name] = {"edge": p["edge"][keep][k], "qi": p["qi"][keep][k]}
+        lines[name] = p["xy"][keep]
+        attrs[name] = {"edge": p["edge"][keep], "qi": p["qi"][keep]}
+    lines, attrs = drawn_once(lines, attrs, 1e-9 * max(1.0, 2.0 * scene.radius()))
     return lines, attrs, p["stats"]
 
 

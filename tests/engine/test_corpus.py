@@ -15,6 +15,7 @@ import pytest
 import ray_oracle
 from AppelWorkbench.engine import nearclip
 from AppelWorkbench.engine import render as render_mod
+from AppelWorkbench.engine import visibility
 from AppelWorkbench.engine.errors import InputError
 from AppelWorkbench.engine.render import RenderSettings, picture_range, render
 from AppelWorkbench.engine.scene import load_scene_file
@@ -162,9 +163,18 @@ def test_expected_warnings_reported(name):
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("name", OK_NAMES)
 def test_lines_complete_and_single(name, method):
+    """Every drawn edge is on the drawing over its whole length in the picture, and once.
+
+    Where drawn edges coincide on the picture (a box seen from above has its bottom edges under its top
+    edges; an unwelded box has each edge twice; the edges of a face seen edge-on fall on one line) the
+    drawing shows one line, visible if either edge is visible there (visibility.covered_once). So an
+    edge counts as drawn where a piece of it or of a coincident edge covers it, and no two pieces of
+    any edges or layers lie on one another; and where pieces meet on one line, the one drawn has the
+    least QI that a direct ray count (visibility.direct_qi, the oracle) gives the coincident edges
+    there. An edge seen end-on projects to a point and has no length to draw."""
     _xfail(name, method)
     res = _rendered(name, method)
-    seg, eid, _ = _pieces(res)
+    seg, eid, qi = _pieces(res)
     if len(seg) == 0 and not _claims_hidden(res):
         pytest.skip(f"{method} writes no edge-tagged lines")
     scene, camera = res.scene, res.camera
@@ -173,35 +183,95 @@ def test_lines_complete_and_single(name, method):
     complete = _claims_hidden(res)
     drawn = set(int(e) for e in scene.drawn_edges(tangent=res.settings.tangent_edges))
     picture = picture_range(scene, camera)
+    proj = {}
     for e in drawn | set(int(x) for x in eid):
         a3, b3 = scene.vertices[scene.edges[e]]
         ab = camera.project(np.array([a3, b3]))
-        if not np.all(np.isfinite(ab)) or (camera.is_perspective and _behind_eye(camera, a3, b3)):
-            continue
-        a, b = ab
+        if np.all(np.isfinite(ab)) and not (camera.is_perspective and _behind_eye(camera, a3, b3)):
+            proj[e] = ab
+    for e, (a, b) in proj.items():
         L = float(np.linalg.norm(b - a))
         if L < 1e-9 * ext:
             continue
+        u, n = (b - a) / L, np.array([-(b - a)[1], (b - a)[0]]) / L
         mine = seg[eid == e]
-        # Lines are clipped to the picture (an eye among the geometry sees a field of view only).
-        s0, s1 = (float(v[0]) for v in nearclip.clip_segments_to_box(ab.reshape(1, 4), *picture))
-        if len(mine) == 0:
-            outside = (s1 - s0) * L <= 2 * tol
-            assert outside or not (complete and e in drawn), f"{name}/{method}: edge {e} {scene.edges[e].tolist()} is missing"
-            continue
-        u = (b - a) / L
-        ts = np.stack([(mine[:, 0:2] - a) @ u, (mine[:, 2:4] - a) @ u], axis=1) / L
-        off = np.abs(np.concatenate([(mine[:, 0:2] - a) @ [-u[1], u[0]], (mine[:, 2:4] - a) @ [-u[1], u[0]]]))
+        off = np.abs(np.concatenate([(mine[:, 0:2] - a) @ n, (mine[:, 2:4] - a) @ n]))
         assert np.all(off <= tol), f"{name}/{method}: a piece of edge {e} leaves its edge by {off.max():.3g}"
-        iv = np.sort(ts, axis=1)
-        iv = iv[np.argsort(iv[:, 0])]
-        overlap = np.maximum(0.0, iv[:-1, 1] - iv[1:, 0]) if len(iv) > 1 else np.zeros(0)
-        assert np.all(overlap * L <= tol), f"{name}/{method}: edge {e} is drawn twice over {overlap.max() * L:.3g}"
-        if complete and e in drawn:
-            iv = np.clip(iv, s0, s1)
-            gaps = np.maximum(0.0, iv[1:, 0] - np.maximum.accumulate(iv[:-1, 1])) if len(iv) > 1 else np.zeros(0)
-            miss = (max(0.0, iv[0, 0] - s0) + max(0.0, s1 - iv[:, 1].max()) + gaps.sum()) * L
-            assert miss <= 2 * tol + 1e-12, f"{name}/{method}: edge {e} has {miss:.3g} of its length missing"
+    # Drawn once: no two pieces (of any edges, on any layers) overlap on one line by more than tol.
+    # The wire frame (Appel's Fig. 1) projects every edge as it is, so there only an edge's own pieces.
+    for i in range(len(seg)):
+        other = seg[i + 1:] if method != "wireframe" else np.where((eid[i + 1:] == eid[i])[:, None], seg[i + 1:], np.nan)
+        iv, on = _on_line(seg[i, :2], seg[i, 2:], other, tol)
+        if len(iv):
+            iv = np.sort(iv, axis=1)
+            Li = float(np.linalg.norm(seg[i, 2:] - seg[i, :2]))
+            over = (np.minimum(iv[:, 1], 1.0) - np.maximum(iv[:, 0], 0.0)) * Li
+            j = i + 1 + np.nonzero(on)[0]
+            assert np.all(over <= tol), (f"{name}/{method}: edge {eid[j][np.argmax(over)]} is drawn over edge {eid[i]} "
+                                         f"({over.max():.3g} twice)")
+    if not complete:
+        return
+    oracle = nearclip.near_depth(scene, camera) is None and res.settings.method != "wireframe"
+    deep_qi = "qi" in res.line_attrs.get("hidden2", {})
+    for e in sorted(drawn):
+        if e not in proj:
+            continue
+        a, b = proj[e]
+        L = float(np.linalg.norm(b - a))
+        if L < 1e-9 * ext:
+            continue   # seen end-on: a point, no length
+        # Lines are clipped to the picture (an eye among the geometry sees a field of view only).
+        s0, s1 = (float(v[0]) for v in nearclip.clip_segments_to_box(np.concatenate([a, b])[None], *picture))
+        iv, on = _on_line(a, b, seg, tol)
+        cov = np.clip(np.sort(iv, axis=1), s0, s1)
+        cov = cov[np.argsort(cov[:, 0])] if len(cov) else np.array([[s1, s1]])
+        gaps = np.maximum(0.0, cov[1:, 0] - np.maximum.accumulate(cov[:-1, 1])) if len(cov) > 1 else np.zeros(0)
+        miss = (max(0.0, cov[0, 0] - s0) + max(0.0, s1 - cov[:, 1].max()) + gaps.sum()) * L
+        assert miss <= 2 * tol + 1e-12, f"{name}/{method}: edge {e} {scene.edges[e].tolist()} has {miss:.3g} of its length missing"
+        if not oracle:
+            continue
+        # Visible if either is visible: the drawn QI is the least direct count among the coincident edges.
+        ends = np.unique(np.clip(np.concatenate([cov.ravel(), [s0, s1]]), s0, s1))
+        for m in [0.5 * (x + y) for x, y in zip(ends[:-1], ends[1:]) if (y - x) * L > 1e-6 * ext]:
+            k = np.nonzero(on)[0][(np.sort(iv, axis=1)[:, 0] <= m) & (np.sort(iv, axis=1)[:, 1] >= m)]
+            got = int(qi[k].min())
+            p2 = a + m * (b - a)
+            want = min(_direct_qi_on_edge(scene, camera, f, p2) for f in proj
+                       if f in drawn and _covers(proj[f], a, b, p2, tol))
+            if not deep_qi:
+                got, want = min(got, 2), min(want, 2)
+            assert got == want, (f"{name}/{method}: edge {e} {scene.edges[e].tolist()} at {p2.tolist()} is drawn with "
+                                 f"QI {got}, a direct ray count gives {want}")
+
+
+def _on_line(a, b, segs, tol):
+    """(intervals (K,2) along a->b as fractions, mask (M,)) of the segments with both ends within tol
+    of the line through a and b."""
+    L = float(np.linalg.norm(b - a))
+    if L == 0 or len(segs) == 0:
+        return np.zeros((0, 2)), np.zeros(len(segs), bool)
+    u, n = (b - a) / L, np.array([-(b - a)[1], (b - a)[0]]) / L
+    on = (np.abs((segs[:, :2] - a) @ n) <= tol) & (np.abs((segs[:, 2:] - a) @ n) <= tol)
+    iv = np.stack([(segs[on, :2] - a) @ u, (segs[on, 2:] - a) @ u], axis=1) / L
+    return iv, on
+
+
+def _covers(fab, a, b, p, tol):
+    """The projected edge fab lies on the line a-b (coincides with it, not merely crosses it) and
+    passes through picture point p."""
+    return bool(_on_line(a, b, np.concatenate(fab)[None], tol)[1][0]) and _point_segment_distance(p, np.concatenate(fab)) <= tol
+
+
+def _direct_qi_on_edge(scene, camera, e, p2):
+    """Direct ray count at the point of scene edge e that projects to p2 (perspective-correct)."""
+    a3, b3 = scene.vertices[scene.edges[e]]
+    a, b = camera.project(np.array([a3, b3]))
+    s = float(np.clip((p2 - a) @ (b - a) / max(float((b - a) @ (b - a)), 1e-300), 0.0, 1.0))
+    if camera.is_perspective:
+        wa, wb = camera.distance - camera.to_view(np.array([a3, b3]))[:, 2]
+        s = s * wa / (s * wa + (1 - s) * wb)
+    faces = scene.faces_of_edge(e)
+    return int(visibility.direct_qi(scene, camera, (a3 + s * (b3 - a3))[None], exclude=np.asarray([faces]))[0])
 
 
 def _behind_eye(camera, *pts):
@@ -227,11 +297,31 @@ def test_expected_qi(name, method):
         p = camera.project(p3[None])[0]
         mine, mq = seg[eid == e], qi[eid == e]
         d = [_point_segment_distance(p, s) for s in mine]
-        assert d and min(d) <= 1e-7 * ext, f"{name}/{method}: no piece of edge {a}-{b} at t={q['t']}"
-        got = int(mq[int(np.argmin(d))])
         want = q["qi"]
+        if not d or min(d) > 1e-7 * ext:
+            # Drawn once where edges coincide (test_lines_complete_and_single): the piece drawn there
+            # may be a coincident edge's, with the least QI of the two; the edge's own QI is then
+            # the core's piece there (left off the drawing, not lost).
+            ab = camera.project(scene.vertices[[a, b]])
+            on = _on_line(ab[0], ab[1], seg, 1e-7 * ext)[1]
+            dc = [_point_segment_distance(p, s) for s in seg[on]]
+            assert dc and min(dc) <= 1e-7 * ext, f"{name}/{method}: no piece of edge {a}-{b} or on it at t={q['t']}"
+            drawn_qi = int(qi[on][int(np.argmin(dc))])
+            assert drawn_qi <= want or (want >= 2 and drawn_qi >= 2), \
+                f"{name}/{method}: edge {a}-{b} at t={q['t']} is drawn with QI {drawn_qi} over its own {want}"
+            own = _core_pieces(name)
+            mine, mq = own["xy"][own["edge"] == e], own["qi"][own["edge"] == e]
+            d = [_point_segment_distance(p, s) for s in mine]
+            assert d and min(d) <= 1e-7 * ext, f"{name}/{method}: the core has no piece of edge {a}-{b} at t={q['t']}"
+        got = int(mq[int(np.argmin(d))])
         assert got == want or (want >= 2 and got >= 2 and "qi" not in res.line_attrs.get("hidden2", {})), \
             f"{name}/{method}: QI of edge {a}-{b} at t={q['t']} is {got}, expected {want}"
+
+
+@functools.lru_cache(maxsize=None)
+def _core_pieces(name):
+    scene, camera, _ = _loaded(name)
+    return visibility.hidden_line_pieces(scene, camera, check_every=1)
 
 
 def _point_segment_distance(p, s):

@@ -16,11 +16,13 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
+import qi_oracle
 import ray_oracle
 from AppelWorkbench.engine import render as render_mod
 from AppelWorkbench.engine.errors import InputError
 from AppelWorkbench.engine.primitives import box_polygons, quad_polygons
 from AppelWorkbench.engine.render import RenderSettings, render
+from AppelWorkbench.engine.visibility import screen_points
 from AppelWorkbench.engine.scene import KIND_SHEET, KIND_SOLID, Camera, Light, Scene, SceneObject
 
 METHODS = sorted(render_mod.METHODS)
@@ -41,10 +43,10 @@ def profile(n):
 KNOWN = {
     ("rigid", "light-rays"): "random light rays are drawn in the world frame: a rotation changes the sample",
     # (the shadow outlines' part of these was fixed: receivers chosen beside the caster, not by the tie rule)
-    ("rigid", "lines"): "the hidden layer (QI >= 1) changes length under a rigid motion (5.82 vs 6.36)",
-    ("rigid", "points"): "a hidden-layer piece (QI >= 1) moves by 0.3 under a rigid motion",
-    ("qi", "lines"): "a visible piece (QI 0) where the direct ray count at its midpoint is 1; reported to lines",
-    ("qi", "light-rays"): "the same lines QI disagreement (light-rays draws the lines method's outline)",
+    # (lines' and points' hidden layer moved with a rigid motion: a hidden edge under a coincident visible
+    # one was drawn or not as rounding fell; now drawn once, visible, in every pose: visibility.drawn_once)
+    # (lines' "QI 0 where the ray count is 1" was the float ray grazing an edge-on face's neighbours along
+    # their common outline; the exact count with the tie rule agrees with the core: _exact_qi)
     ("tiny", "points"): "the visible outline's length changes by 1.4% under a 1e-9 vertex move (lines outline)",
 }
 
@@ -281,6 +283,8 @@ def test_qi_equals_direct_ray_count(method, case):
             if p3 is None:
                 continue
             want = ray_oracle.qi_at(scene, camera, p3, scene.faces_of_edge(int(e)))
+            if want != int(q):
+                want = _exact_qi(scene, camera, int(e), p3, want)
             if layer == "hidden2" and "qi" not in attrs:
                 assert want >= 2, f"{method}: piece on {layer} of edge {e} has ray count {want}"
             else:
@@ -288,6 +292,19 @@ def test_qi_equals_direct_ray_count(method, case):
             checked += 1
     if checked == 0:
         pytest.skip(f"{method} writes no QI-tagged hidden-line pieces")
+
+
+def _exact_qi(scene, camera, e, p3, float_count):
+    """The float ray from a point to the eye can run exactly along a face's boundary (an edge along a
+    face seen edge-on lies on the outline of that face's neighbours: the ray grazes them), where its
+    hit or miss is rounding. There the exact count on the core's screen numbers with the documented
+    tie rule (qi_oracle.ray_count, exact rationals) decides; away from such ties it is the float count."""
+    S, _ = screen_points(camera, np.vstack([scene.vertices[scene.edges[e]], p3[None]]))
+    d = S[1, :2] - S[0, :2]
+    t = float((S[2, :2] - S[0, :2]) @ d / max(float(d @ d), 1e-300))
+    exact = qi_oracle.ray_count(scene, camera, S[2:], [scene.faces_of_edge(e)], 1e-7 * 2 * scene.radius(),
+                                lines=[(S[0], S[1], t)])[0]
+    return float_count if exact is None else exact
 
 
 def _model_point_on_edge(scene, camera, e, p):
