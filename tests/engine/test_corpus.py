@@ -48,7 +48,8 @@ def _expect(name):
 
 def _settings(name, method):
     st = _doc(name).get("settings", {})
-    return RenderSettings(method=method, spacing_mm=float(st.get("spacing_mm", 4.0)), hidden_lines=True, threads=1)
+    return RenderSettings(method=method, spacing_mm=float(st.get("spacing_mm", 4.0)), hidden_lines=True, threads=1,
+                          depth_tolerance=st.get("depth_tolerance"))
 
 
 @functools.lru_cache(maxsize=None)
@@ -236,7 +237,7 @@ def test_lines_complete_and_single(name, method):
             k = np.nonzero(on)[0][(np.sort(iv, axis=1)[:, 0] <= m) & (np.sort(iv, axis=1)[:, 1] >= m)]
             got = int(qi[k].min())
             p2 = a + m * (b - a)
-            want = min(_direct_qi_on_edge(scene, camera, f, p2) for f in proj
+            want = min(_direct_qi_on_edge(scene, camera, f, p2, res.settings.depth_tolerance) for f in proj
                        if f in drawn and _covers(proj[f], a, b, p2, tol))
             if not deep_qi:
                 got, want = min(got, 2), min(want, 2)
@@ -262,7 +263,7 @@ def _covers(fab, a, b, p, tol):
     return bool(_on_line(a, b, np.concatenate(fab)[None], tol)[1][0]) and _point_segment_distance(p, np.concatenate(fab)) <= tol
 
 
-def _direct_qi_on_edge(scene, camera, e, p2):
+def _direct_qi_on_edge(scene, camera, e, p2, depth_tolerance=None):
     """Direct ray count at the point of scene edge e that projects to p2 (perspective-correct)."""
     a3, b3 = scene.vertices[scene.edges[e]]
     a, b = camera.project(np.array([a3, b3]))
@@ -271,7 +272,8 @@ def _direct_qi_on_edge(scene, camera, e, p2):
         wa, wb = camera.distance - camera.to_view(np.array([a3, b3]))[:, 2]
         s = s * wa / (s * wa + (1 - s) * wb)
     faces = scene.faces_of_edge(e)
-    return int(visibility.direct_qi(scene, camera, (a3 + s * (b3 - a3))[None], exclude=np.asarray([faces]))[0])
+    return int(visibility.direct_qi(scene, camera, (a3 + s * (b3 - a3))[None], exclude=np.asarray([faces]),
+                                    depth_tolerance=depth_tolerance)[0])
 
 
 def _behind_eye(camera, *pts):
@@ -321,7 +323,8 @@ def test_expected_qi(name, method):
 @functools.lru_cache(maxsize=None)
 def _core_pieces(name):
     scene, camera, _ = _loaded(name)
-    return visibility.hidden_line_pieces(scene, camera, check_every=1)
+    return visibility.hidden_line_pieces(scene, camera, check_every=1,
+                                         depth_tolerance=_doc(name).get("settings", {}).get("depth_tolerance"))
 
 
 def _point_segment_distance(p, s):

@@ -139,10 +139,24 @@ def coincident_boxes():
 def faces_1e9_apart():
     v, f = quad_polygons([[-0.5, -0.5, 1 + 1e-9], [1.5, -0.5, 1 + 1e-9], [1.5, 1.5, 1 + 1e-9], [-0.5, 1.5, 1 + 1e-9]])
     s = combine([box_part(), (v, f, sheet("Lid"))])
+    # 1e-9 is below the hidden lines' depth tolerance (1e-7 x the scene diagonal, 3e-7 here; OCCT's
+    # Precision::Confusion is 1e-7 mm): the lid rests on the box top, as a box rests on a plate, and the
+    # top's edges under it are drawn visible, the same along their whole length (QI 0). The float ray
+    # oracle knows no tolerance (it would say 1), hence "oracle": False. faces_1e9_apart_tight_tolerance
+    # is the same scene with a tolerance below the gap: there the lid hides them.
     return make("faces_1e9_apart", "parallel faces 1e-9 apart: a sheet hovering just above a box top", s,
                 ortho((0.2, -0.3, 1)), [sun((0, 0, 1))], expect={
                     "spots": [spot((0.5, 0.5, 1 + 1e-9), [6], [True])],
-                    "qi": [{"edge": [4, 5], "t": 0.5, "qi": 1}, {"edge": [8, 9], "t": 0.5, "qi": 0}]})
+                    "qi": [{"edge": [4, 5], "t": 0.5, "qi": 0, "oracle": False}, {"edge": [8, 9], "t": 0.5, "qi": 0}]})
+
+
+@case
+def faces_1e9_apart_tight_tolerance():
+    c = faces_1e9_apart()
+    c.update(name="faces_1e9_apart_tight_tolerance", settings={"depth_tolerance": 1e-10},
+             mode="parallel faces 1e-9 apart with a depth tolerance of 1e-10: the lid hides the box top's edges")
+    c["expect"] = dict(c["expect"], qi=[{"edge": [4, 5], "t": 0.5, "qi": 1}, {"edge": [8, 9], "t": 0.5, "qi": 0}])
+    return c
 
 
 @case
