@@ -274,6 +274,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     cbox.push_back(b2);
   }
   contourGrid_.Build(cbox, 1.0);
+  contourBox_.swap(cbox);
   Box2 all;
   double zlo = 1e300, zhi = -1e300;
   for (size_t i = 0; i < nv; ++i) if (used[i]) { all.Add(sv_[i].x, sv_[i].y); zlo = std::min(zlo, sv_[i].z); zhi = std::max(zhi, sv_[i].z); }
@@ -347,6 +348,12 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   // Hiding triangles by picture-plane cell with their depth range per cell: the ray counts, the sweep
   // and the search for surfaces within the depth tolerance of a line all query it.
   hidingGrid_.Build(sv_, tri_, hidingIds_, plane_, 1e-9 * (sceneSize_ + coordMax_), 1e-9 * sceneSize_, 1.0);
+  hiding_rec_.resize(hidingIds_.size());
+  for (size_t k = 0; k < hidingIds_.size(); ++k) {
+    const int32_t t = hidingIds_[k];
+    const std::array<double, 5>& pl = plane_[t];
+    hiding_rec_[k] = {triBox_[t], {pl[0], pl[1], pl[2], pl[3], pl[4]}, t, triFace_[t]};
+  }
   return Status::Ok;
 }
 
@@ -659,33 +666,35 @@ int ViewMesh::ToleranceEvents(const Point3& a, const Point3& b, const int32_t* e
   lineBox.Add(a.x, a.y); lineBox.Add(b.x, b.y);
   lineBox.x0 -= m; lineBox.y0 -= m; lineBox.x1 += m; lineBox.y1 += m;
   int events = 0;
+  // Per candidate, the cheap float tests on its compact record first (box, then the plane at the
+  // line's own ends, which decides most), the near and excluded tests after.
+  const double endMargin = m + 1e-14 * (coordMax_ + depthTol_);
+  const double az = a.z + depthTol_, bz = b.z + depthTol_;
   hidingGrid_.Begin();
-  {
-    hidingGrid_.VisitSegment(a, b, m, depthTol_ - m, depthTol_ + m, [&](uint32_t k) {
-      const int32_t t = hidingIds_[k];
-      if (IsNear(t) || Excluded(triFace_[t], exclude, nExclude)) return;
-      // Float pre-filter (conservative): the plane's side of the lifted line over the part of the
-      // line inside the triangle's box: no event unless the line comes within it there.
-      if (!triBox_[t].Overlaps(lineBox)) return;
-      {
-        // First the plane at the line's own ends (no clip): most candidates are decided there.
-        const std::array<double, 5>& pl = plane_[t];
-        const double M = pl[4] * (m + 1e-14 * (coordMax_ + depthTol_));
-        const double g0 = pl[0] * a.x + pl[1] * a.y + pl[2] * (a.z + depthTol_) - pl[3];
-        const double g1 = pl[0] * b.x + pl[1] * b.y + pl[2] * (b.z + depthTol_) - pl[3];
-        if ((g0 > M && g1 > M) || (g0 < -M && g1 < -M)) return;
-      }
-      if (PlaneSide(t, a, b, depthTol_, invDx, invDy) != kPlaneUnknown) return;
-      double lo = 0, hi = 1, z0, z1;
-      if (!ClipWithDepth(t, a, b, &lo, &hi, &z0, &z1, true)) return;
-      const double d0 = z0 - (a.z + lo * d.z) - depthTol_, d1 = z1 - (a.z + hi * d.z) - depthTol_;
-      if ((d0 > 0) != (d1 > 0)) {
-        ++events;
-        nearMark_[t] = nearEpoch_;
-        near_.push_back(t);
-      }
-    });
-  }
+  hidingGrid_.VisitSegment(a, b, m, depthTol_ - m, depthTol_ + m, [&](uint32_t k) {
+    const HidingRecord& h = hiding_rec_[k];
+    if (!h.box.Overlaps(lineBox)) return;
+    {
+      // The plane at the line's own ends (no clip): most candidates are decided there.
+      const double M = h.pl[4] * endMargin;
+      const double g0 = h.pl[0] * a.x + h.pl[1] * a.y + h.pl[2] * az - h.pl[3];
+      const double g1 = h.pl[0] * b.x + h.pl[1] * b.y + h.pl[2] * bz - h.pl[3];
+      if ((g0 > M && g1 > M) || (g0 < -M && g1 < -M)) return;
+    }
+    const int32_t t = h.t;
+    if (IsNear(t) || Excluded(h.face, exclude, nExclude)) return;
+    // Float pre-filter (conservative): the plane's side of the lifted line over the part of the
+    // line inside the triangle's box: no event unless the line comes within it there.
+    if (PlaneSide(t, a, b, depthTol_, invDx, invDy) != kPlaneUnknown) return;
+    double lo = 0, hi = 1, z0, z1;
+    if (!ClipWithDepth(t, a, b, &lo, &hi, &z0, &z1, true)) return;
+    const double d0 = z0 - (a.z + lo * d.z) - depthTol_, d1 = z1 - (a.z + hi * d.z) - depthTol_;
+    if ((d0 > 0) != (d1 > 0)) {
+      ++events;
+      nearMark_[t] = nearEpoch_;
+      near_.push_back(t);
+    }
+  });
   return events;
 }
 
@@ -733,10 +742,10 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   };
   contourGrid_.Begin();
   contourGrid_.VisitSegment(a.x, a.y, b.x, b.y, 1e-9 * sceneSize_, [&](uint32_t ci) {
+    const Box2& cb = contourBox_[ci];
+    if (cb.x1 < q.x0 || cb.x0 > q.x1 || cb.y1 < q.y0 || cb.y0 > q.y1) return;
     const ContourEdge& c = contours_[ci];
     if (c.v0 == va || c.v1 == va || c.v0 == vb || c.v1 == vb) return;  // all its triangles are near
-    const Point3 &c0 = sv_[c.v0], &c1 = sv_[c.v1];
-    if (std::max(c0.x, c1.x) < q.x0 || std::min(c0.x, c1.x) > q.x1 || std::max(c0.y, c1.y) < q.y0 || std::min(c0.y, c1.y) > q.y1) return;
     crossing(c.v0, c.v1, contourTri_.data() + c.triBegin, c.triEnd - c.triBegin, contourSide_.data() + c.triBegin);
   });
   // Edges of near triangles that are not contours: where a near triangle meets a far one, the far

@@ -231,6 +231,15 @@ class ViewMesh {
   std::vector<std::array<double, 5>> plane_;  // n.x, n.y, n.z, w, |n|_1 per triangle (PlaneSide)
   double coordMax_ = 0;                       // largest |screen coordinate| of a used vertex
   std::vector<int32_t> hidingIds_, allIds_;
+  /// What the tolerance search reads of a hiding triangle, by its index in hidingIds_ (one record, not
+  /// four scattered arrays): box, plane (as plane_), triangle and face.
+  struct HidingRecord {
+    Box2 box;
+    double pl[5];
+    int32_t t, face;
+  };
+  std::vector<HidingRecord> hiding_rec_;
+  std::vector<Box2> contourBox_;  // picture-plane box of each contour line
   Grid2D allGrid_, contourGrid_;
   bool allGridBuilt_ = false;
   void EnsureAllGrid();
