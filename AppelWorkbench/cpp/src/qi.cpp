@@ -231,7 +231,9 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     triEdge_.assign(nt, {-1, -1, -1});
     edgeKey_.clear(); edgeTriStart_.clear(); edgeTri_.clear();
     edgeTri_.reserve(items.size());
+    vertEdgeStart_.assign(nv + 1, 0);
     for (size_t v = 0; v < nv; ++v) {
+      vertEdgeStart_[v] = static_cast<uint32_t>(edgeKey_.size());
       const uint32_t b0 = bstart[v], b1 = bstart[v + 1];
       for (uint32_t i = b0 + 1; i < b1; ++i)  // stable: triangles stay in increasing order per edge
         for (uint32_t j = i; j > b0 && items[j - 1].first > items[j].first; --j) std::swap(items[j - 1], items[j]);
@@ -245,6 +247,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
       }
     }
     edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
+    vertEdgeStart_[nv] = static_cast<uint32_t>(edgeKey_.size());
   }
   // Contour lines (Appel 1967): edges where the hiding triangles on the two sides differ in number.
   contours_.clear(); contourTri_.clear(); contourSide_.clear();
@@ -358,10 +361,13 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
 }
 
 int64_t ViewMesh::EdgeKeyIndex(int32_t u, int32_t v) const {
+  // The edges of the smaller vertex are consecutive in edgeKey_ (a few): scan them.
+  const int32_t lo = std::min(u, v);
+  if (lo < 0 || static_cast<size_t>(lo) + 1 >= vertEdgeStart_.size()) return -1;
   const uint64_t k = EdgeKey(u, v);
-  auto it = std::lower_bound(edgeKey_.begin(), edgeKey_.end(), k);
-  if (it == edgeKey_.end() || *it != k) return -1;
-  return it - edgeKey_.begin();
+  for (uint32_t e = vertEdgeStart_[lo], e1 = vertEdgeStart_[lo + 1]; e < e1; ++e)
+    if (edgeKey_[e] == k) return e;
+  return -1;
 }
 
 int ViewMesh::ContourWeight(int32_t u, int32_t v) const {
@@ -408,10 +414,10 @@ int ViewMesh::CountHiding(const Point3& p, const int32_t* exclude, int nExclude)
     const int32_t t = hidingIds_[k];
     const Box2& b = triBox_[t];
     if (p.x < b.x0 || p.x > b.x1 || p.y < b.y0 || p.y > b.y1) return;
+    // Strictly in front (the cheaper test first): p lies below the plane of the counter-clockwise triangle.
+    if (!(PlaneDepth(t, p.x, p.y) - p.z > depthTol_)) return;
     if (Excluded(triFace_[t], exclude, nExclude)) return;
-    if (!InsideDisplaced(t, p.x, p.y)) return;
-    // Strictly in front: p lies below the plane of the counter-clockwise triangle (Orient3d > 0).
-    if (PlaneDepth(t, p.x, p.y) - p.z > depthTol_) ++count;
+    if (InsideDisplaced(t, p.x, p.y)) ++count;
   });
   return count;
 }
@@ -441,9 +447,9 @@ int ViewMesh::CountHidingOnLine(const Point3& a, const Point3& b, double t, cons
     const int32_t tr = hidingIds_[k];
     const Box2& bx = triBox_[tr];
     if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
+    if (!(PlaneDepth(tr, p.x, p.y) - p.z > TolFor(tr, a, b))) return;  // in front: the cheaper test first
     if (Excluded(triFace_[tr], exclude, nExclude)) return;
-    if (!InsideOnLine(tr, a, b, t)) return;
-    if (PlaneDepth(tr, p.x, p.y) - p.z > TolFor(tr, a, b)) ++count;
+    if (InsideOnLine(tr, a, b, t)) ++count;
   });
   return count;
 }

@@ -249,6 +249,7 @@ class ViewMesh {
   std::vector<int8_t> contourSide_;
   // Triangle-edge table: sorted keys (min,max vertex) with the triangles on them.
   std::vector<uint64_t> edgeKey_;
+  std::vector<uint32_t> vertEdgeStart_;  // edges whose smaller vertex is v: [vertEdgeStart_[v], vertEdgeStart_[v + 1])
   std::vector<uint32_t> edgeTriStart_;
   std::vector<int32_t> edgeTri_;
   std::vector<uint8_t> edgeContour_, faceFolded_;
