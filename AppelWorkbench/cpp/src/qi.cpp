@@ -447,9 +447,9 @@ int ViewMesh::CountHidingOnLine(const Point3& a, const Point3& b, double t, cons
     const int32_t tr = hidingIds_[k];
     const Box2& bx = triBox_[tr];
     if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
-    if (!(PlaneDepth(tr, p.x, p.y) - p.z > TolFor(tr, a, b))) return;  // in front: the cheaper test first
     if (Excluded(triFace_[tr], exclude, nExclude)) return;
-    if (InsideOnLine(tr, a, b, t)) ++count;
+    if (!InsideOnLine(tr, a, b, t)) return;
+    if (PlaneDepth(tr, p.x, p.y) - p.z > TolFor(tr, a, b)) ++count;
   });
   return count;
 }

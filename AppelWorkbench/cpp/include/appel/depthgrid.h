@@ -52,6 +52,18 @@ class DepthGrid {
     entries_.resize(raw.size());
     std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
     for (const auto& r : raw) entries_[fill[r.first]++] = r.second;
+    // Each cell's entries by increasing zlo, with the cell's widest entry: a depth window [zl, zh]
+    // needs only the entries from the first with zlo >= zl - widest to the last with zlo <= zh.
+    extent_.assign(g_.Cells(), 0.0f);
+    for (size_t c = 0; c < g_.Cells(); ++c) {
+      Entry* e0 = entries_.data() + start_[c];
+      Entry* e1 = entries_.data() + start_[c + 1];
+      if (e1 - e0 < 2) { if (e1 > e0) extent_[c] = e0->zhi - e0->zlo; continue; }
+      std::sort(e0, e1, [](const Entry& x, const Entry& y) { return x.zlo < y.zlo || (x.zlo == y.zlo && x.item < y.item); });
+      float w = 0;
+      for (Entry* e = e0; e < e1; ++e) w = std::max(w, e->zhi - e->zlo);
+      extent_[c] = w;
+    }
   }
 
   /// Starts a query: items reported after this are reported once until the next Begin().
@@ -69,9 +81,17 @@ class DepthGrid {
     g_.ForSegmentCells(a.x, a.y, b.x, b.y, pad, [&](size_t cell, double s0, double s1) {
       const double za = a.z + s0 * dz, zb = a.z + s1 * dz;
       const double zl = std::min(za, zb) + zBelow, zh = std::max(za, zb) + zAbove;
-      for (uint32_t k = start_[cell]; k < start_[cell + 1]; ++k) {
-        const Entry& e = entries_[k];
-        if (e.zhi < zl || e.zlo > zh) continue;
+      const Entry* e0 = entries_.data() + start_[cell];
+      const Entry* e1 = entries_.data() + start_[cell + 1];
+      if (e1 - e0 > 8) {
+        // Entries with zlo < zl - widest end before zl (zhi = zlo + extent, extent rounded up below).
+        const double from = zl - static_cast<double>(extent_[cell]) * (1 + 0x1p-20);
+        e0 = std::lower_bound(e0, e1, from, [](const Entry& x, double v) { return static_cast<double>(x.zlo) < v; });
+      }
+      for (const Entry* ep = e0; ep < e1; ++ep) {
+        const Entry& e = *ep;
+        if (e.zlo > zh) break;  // sorted by zlo: all the rest lie in front of the window
+        if (e.zhi < zl) continue;
         if (stamp_[e.item] != epoch_) { stamp_[e.item] = epoch_; f(e.item); }
       }
     });
@@ -169,6 +189,7 @@ class DepthGrid {
   GridFrame g_;
   std::vector<uint32_t> start_, stamp_;
   std::vector<Entry> entries_;
+  std::vector<float> extent_;  // per cell: the largest zhi - zlo of its entries
   uint32_t epoch_ = 0;
 };
 
