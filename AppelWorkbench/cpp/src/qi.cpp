@@ -276,7 +276,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     Box2 b2; b2.Add(a.x, a.y); b2.Add(b.x, b.y);
     cbox.push_back(b2);
   }
-  contourGrid_.Build(cbox, 1.0);
+  contourGrid_.Build(cbox, 0.25);
   contourBox_.swap(cbox);
   Box2 all;
   double zlo = 1e300, zhi = -1e300;
