@@ -459,12 +459,17 @@ bool ViewMesh::InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double
   {
     // Float pre-test: the rounded point clearly (by far more than rounding, of it and of the crossing
     // parameter) right of an edge of the counter-clockwise triangle is outside whatever the tie rule says.
+    // Likewise clearly left of all three edges: inside whatever the tie rule says.
     const double px = a.x + t * (b.x - a.x), py = a.y + t * (b.y - a.y), delta = 1e-12 * coordMax_;
+    bool clearlyInside = true;
     for (int j = 0; j < 3; ++j) {
       const Point3 &c0 = sv_[v[j]], &c1 = sv_[v[(j + 1) % 3]];
       const double ex = c1.x - c0.x, ey = c1.y - c0.y;
-      if (ex * (py - c0.y) - ey * (px - c0.x) < -(std::fabs(ex) + std::fabs(ey)) * delta) return false;
+      const double side = ex * (py - c0.y) - ey * (px - c0.x), bound = (std::fabs(ex) + std::fabs(ey)) * delta;
+      if (side < -bound) return false;
+      clearlyInside = clearlyInside && side > bound;
     }
+    if (clearlyInside) return true;
   }
   for (int j = 0; j < 3; ++j) {
     const int32_t u = v[j], w = v[(j + 1) % 3];
