@@ -146,27 +146,38 @@ def covered_once(segs, tol, rank=None):
     L = np.linalg.norm(d, axis=1)
     line = _supporting_lines(segs, d, L, tol)
     order = np.lexsort((rank, line))
-    cuts = np.nonzero(np.diff(line[order]))[0] + 1
-    out, idx = [], []
-    for members in np.split(order, cuts):
-        if len(members) == 1:
-            out.append(segs[members[0]]), idx.append(members[0])
-            continue
+    starts = np.concatenate([[0], np.nonzero(np.diff(line[order]))[0] + 1, [len(order)]])
+    alone = np.diff(starts) == 1
+    keep_i, keep_t = [order[starts[:-1][alone]]], [np.tile([0.0, 1.0], (int(alone.sum()), 1))]
+    for g in np.nonzero(~alone)[0]:
+        members = order[starts[g]:starts[g + 1]]
         i0 = members[0]
         u = d[i0] / L[i0] if L[i0] > 0 else np.array([1.0, 0.0])
-        s0, s1 = segs[members, :2] @ u, segs[members, 2:] @ u
-        lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
-        covered = []   # disjoint sorted intervals already drawn on this line
-        for k in sorted(range(len(members)), key=lambda k: (rank[members[k]], lo[k])):
-            i, span = members[k], s1[k] - s0[k]
-            for a, b in _subtract(lo[k], hi[k], covered):
+        s0, s1 = (segs[members, :2] @ u).tolist(), (segs[members, 2:] @ u).tolist()
+        one_rank = rank[members[0]] == rank[members[-1]]
+        covered, reach = [], -np.inf   # what is drawn on this line: intervals (ranks mixed), or its reach
+        got_i, got_t = [], []
+        for k in sorted(range(len(members)), key=lambda k: (rank[members[k]], min(s0[k], s1[k]))):
+            lo, hi = min(s0[k], s1[k]), max(s0[k], s1[k])
+            if one_rank:
+                # One layer, swept by lo: what is left of [lo, hi] is the part beyond the reach so far.
+                parts, reach = [(max(lo, reach), hi)], max(reach, hi)
+            else:
+                parts, covered = _subtract(lo, hi, covered), _union(covered, lo, hi)
+            for a, b in parts:
                 if b - a > tol:
-                    # The kept part's ends on the segment itself (a piece never leaves its edge).
-                    ta, tb = sorted(((a - s0[k]) / span, (b - s0[k]) / span))
-                    out.append(np.concatenate([segs[i, :2] + ta * d[i], segs[i, :2] + tb * d[i]])), idx.append(i)
-            covered = _union(covered, lo[k], hi[k])
+                    # The kept part as parameters on the segment itself (a piece never leaves its edge).
+                    span = s1[k] - s0[k]
+                    got_i.append(members[k]), got_t.append(sorted(((a - s0[k]) / span, (b - s0[k]) / span)))
+        keep_i.append(np.asarray(got_i, int)), keep_t.append(np.asarray(got_t, float).reshape(-1, 2))
+    idx, t = np.concatenate(keep_i), np.concatenate(keep_t)
     back = np.argsort(idx, kind="stable")
-    return np.asarray(out).reshape(-1, 4)[back], np.asarray(idx, int)[back]
+    idx, t = idx[back], t[back]
+    out = np.concatenate([segs[idx, :2] + t[:, :1] * d[idx], segs[idx, :2] + t[:, 1:] * d[idx]], axis=1)
+    # Untouched segments come back bit for bit.
+    whole = (t[:, 0] == 0.0) & (t[:, 1] == 1.0)
+    out[whole] = segs[idx[whole]]
+    return out, idx
 
 
 def _supporting_lines(segs, d, L, tol):

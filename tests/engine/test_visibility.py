@@ -125,6 +125,29 @@ def test_collinear_overlaps_are_drawn_once():
     assert np.linalg.norm(vis[:, 2:] - vis[:, :2], axis=1).sum() == pytest.approx(4.0)
 
 
+def test_a_hidden_edge_under_a_visible_one_is_drawn_once_visible():
+    # A box seen straight from above: the bottom edges lie under the top edges. The tie rule puts two of
+    # them inside the top face (QI 1, docs/hidden-lines.md); the drawing shows each line once, solid.
+    lines, attrs, _ = visibility.layered_lines(primitives.box(), Camera.orthographic((0, 0, 1), up=(0, 1, 0)))
+    p = visibility.hidden_line_pieces(primitives.box(), Camera.orthographic((0, 0, 1), up=(0, 1, 0)))
+    assert sorted(p["qi"].tolist()) == [0, 0, 0, 0, 0, 0, 1, 1]   # the core's QI is kept as it is
+    assert len(lines[LAYER_OUTLINE]) == 4 and len(lines[LAYER_HIDDEN]) == 0
+
+
+def test_collinear_runs_straddling_a_rounding_boundary_are_one_line():
+    tol = 1e-9
+    # Offsets 1e-12 either side of tol/2 and directions either side of vertical: each pair is one line.
+    segs = np.array([[0, 0.5 * tol - 1e-12, 1, 0.5 * tol - 1e-12], [0.5, 0.5 * tol + 1e-12, 2, 0.5 * tol + 1e-12],
+                     [5, 0, 5 - 1e-17, 1], [5, 0.5, 5 + 1e-17, 2]])
+    kept, idx = visibility.covered_once(segs, tol)
+    assert idx.tolist() == [0, 1, 2, 3]
+    assert kept[1].tolist() == pytest.approx([1, 0.5 * tol + 1e-12, 2, 0.5 * tol + 1e-12])
+    assert kept[3, 1] == pytest.approx(1.0) and kept[3, 3] == 2.0
+    # Ranked: the visible (rank 0) middle stays whole, the hidden one around it keeps its two ends.
+    kept, idx = visibility.covered_once(np.array([[0, 0, 3, 0], [1, 0, 2, 0]]), tol, rank=np.array([1, 0]))
+    assert idx.tolist() == [0, 0, 1] and kept[:, [0, 2]].tolist() == [[0, 1], [2, 3], [1, 2]]
+
+
 def test_eye_inside_the_model_is_clipped_not_an_error():
     # Geometry behind the eye is clipped away (engine/nearclip.py, tests/engine/test_nearclip.py).
     p = visibility.hidden_line_pieces(primitives.box(), Camera.perspective((0.5, 0.5, 0.5), (0, 0, -3)))
