@@ -157,24 +157,22 @@ struct Mailbox {
 /// and a back face meet, i.e. a contour) resolve to the front-facing one; equal t and sides: the lower
 /// triangle index (so the answer does not depend on the order the traversal meets them).
 struct FirstHitVisit {
-  const ShearedRay* ray = nullptr;
   const TriangleRecord* tris = nullptr;
   bool found = false;
   RayHit best;
   Mailbox seen;
   FirstHitVisit() = default;
-  FirstHitVisit(const ShearedRay& r, const TriangleRecord* t) : ray(&r), tris(t) {}
-  APPEL_RAY_INLINE void Reset(const ShearedRay& r, const TriangleRecord* t) {
-    ray = &r;
+  explicit FirstHitVisit(const TriangleRecord* t) : tris(t) {}
+  APPEL_RAY_INLINE void Reset(const TriangleRecord* t) {
     tris = t;
     found = false;
     seen = Mailbox();
   }
-  APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
+  APPEL_RAY_INLINE bool operator()(const ShearedRay& ray, const TriangleRecord& tri, double& tm) {
     RayHit h;
     if (seen.Seen(tri.tri)) return false;
-    if (!HitTriangle(*ray, tri.p0, tri.p1, tri.p2, tm, &h)) return false;
-    h.front = Dot(Cross(tri.p1 - tri.p0, tri.p2 - tri.p0), ray->d) < 0;
+    if (!HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) return false;
+    h.front = Dot(Cross(tri.p1 - tri.p0, tri.p2 - tri.p0), ray.d) < 0;
     bool take = !found;
     if (found) {
       const double tol = h.tErr + best.tErr;
@@ -199,35 +197,31 @@ struct FirstHitVisit {
 
 /// Any hit on a face other than the excluded ones.
 struct AnyHitVisit {
-  const ShearedRay* ray = nullptr;
   int32_t excludeA = -1, excludeB = -1;
   bool blocked = false;
   Mailbox seen;
   AnyHitVisit() = default;
-  AnyHitVisit(const ShearedRay& r, int32_t a, int32_t b) : ray(&r), excludeA(a), excludeB(b) {}
-  APPEL_RAY_INLINE void Reset(const ShearedRay& r, int32_t a, int32_t b) {
-    ray = &r;
+  AnyHitVisit(int32_t a, int32_t b) : excludeA(a), excludeB(b) {}
+  APPEL_RAY_INLINE void Reset(int32_t a, int32_t b) {
     excludeA = a;
     excludeB = b;
     blocked = false;
     seen = Mailbox();
   }
-  APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
+  APPEL_RAY_INLINE bool operator()(const ShearedRay& ray, const TriangleRecord& tri, double& tm) {
     if (tri.face == excludeA || tri.face == excludeB || seen.Seen(tri.tri)) return false;
     RayHit h;
-    if (HitTriangle(*ray, tri.p0, tri.p1, tri.p2, tm, &h)) { blocked = true; return true; }
+    if (HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) { blocked = true; return true; }
     return false;
   }
 };
 
 /// Every crossing, each triangle once (a split triangle sits in several leaves).
 struct CountVisit {
-  const ShearedRay& ray;
   int32_t small[32];
   int32_t nSmall = 0;
   std::vector<int32_t> more;
-  explicit CountVisit(const ShearedRay& r) : ray(r) {}
-  APPEL_RAY_INLINE bool operator()(const TriangleRecord& tri, double& tm) {
+  APPEL_RAY_INLINE bool operator()(const ShearedRay& ray, const TriangleRecord& tri, double& tm) {
     RayHit h;
     if (!HitTriangle(ray, tri.p0, tri.p1, tri.p2, tm, &h)) return false;
     if (std::find(small, small + nSmall, tri.tri) != small + nSmall) return false;
@@ -304,7 +298,7 @@ APPEL_RAY_INLINE void TraverseBinary(const PairNode* nodes, const TriangleRecord
       if (count == 0) { idx = child; break; }
       // A leaf: test its triangles, then take the next waiting child.
       for (int32_t q = child; q < child + count; ++q)
-        if (visit(tris[q], tMax)) return;
+        if (visit(ray, tris[q], tMax)) return;
     pop:
       for (;;) {
         if (sp == 0) return;
@@ -407,7 +401,7 @@ APPEL_RAY_INLINE void TraverseWide(const WideNode* nodes, const TriangleRecord* 
     }
     // A leaf: test its triangles, then take the next waiting child.
     for (int32_t q = cur.child; q < cur.child + cur.count; ++q)
-      if (visit(tris[q], tMax)) return;
+      if (visit(ray, tris[q], tMax)) return;
   pop:
     for (;;) {
       if (sp == 0) return;
@@ -427,17 +421,24 @@ APPEL_RAY_INLINE void Traverse(const RayTrees& trees, const ShearedRay& ray, dou
 
 constexpr int kPacket = 16;  // 8 and 32 measured worse (callgrind, bench scenes)
 
-/// A packet's rays, structure of arrays (lanes of 4).
+/// A batch's rays, sixteen at a time, structure of arrays (lanes of 4): every ray's own setup (as
+/// ShearedRay::Set computes it, four rays per vector operation) and, for a packet traced together,
+/// the bounds over the sixteen.
 struct alignas(32) PacketRays {
   double ox[kPacket], oy[kPacket], oz[kPacket];
+  double dx[kPacket], dy[kPacket], dz[kPacket];
   double ix[kPacket], iy[kPacket], iz[kPacket];
   double ixf[kPacket], iyf[kPacket], izf[kPacket];
   double tMax[kPacket];
-  // The watertight test's per-ray shear (okx.. in each ray's own axis order) and, per lane group of
-  // four, that order when all four share it (kx[g] < 0: they differ; the group is tested ray by ray).
-  double okx[kPacket], oky[kPacket], okz[kPacket], sx[kPacket], sy[kPacket];
+  // The watertight test's per-ray shear (okx.. in each ray's own axis order).
+  double okx[kPacket], oky[kPacket], okz[kPacket], sx[kPacket], sy[kPacket], sz[kPacket];
+  int64_t rkx[kPacket], rky[kPacket], rkz[kPacket];
+  // Per lane group of four, the axis order when all four share it (kx[g] < 0: they differ; the group
+  // is tested ray by ray), and the sign bits of the group's inverse directions (bit k: lane k < 0).
   int kx[kPacket / 4], ky[kPacket / 4], kz[kPacket / 4];
+  int signX[kPacket / 4], signY[kPacket / 4], signZ[kPacket / 4];
   int negX, negY, negZ;
+  bool sameDir;  // every ray of the packet has the same inverse direction
   // Bounds over the packet: origins, inverse directions (near planes) and grown ones (far planes).
   double olo[3], ohi[3], ilo[3], ihi[3], iflo[3], ifhi[3];
 };
@@ -446,41 +447,152 @@ APPEL_RAY_INLINE v4d Min4(v4d a, v4d b) { return a < b ? a : b; }
 APPEL_RAY_INLINE v4d Max4(v4d a, v4d b) { return a > b ? a : b; }
 APPEL_RAY_INLINE v4d Splat(double x) { return v4d{x, x, x, x}; }
 APPEL_RAY_INLINE v4d Load4(const double* p) { v4d v; std::memcpy(&v, p, sizeof v); return v; }
+APPEL_RAY_INLINE void Store4(double* p, v4d v) { std::memcpy(p, &v, sizeof v); }
 
-/// Fills P from the rays; false when the packet is not coherent enough to trace together: direction
-/// signs differ, a direction component is zero (its inverse infinite), or the beam (origin spread plus
-/// direction spread over the scene) is wider than a fraction of the scene.
-APPEL_RAY_INLINE bool MakePacket(const ShearedRay* rays, const double* tMax, double sceneDiag, PacketRays& P) {
-  P.negX = rays[0].negX;
-  P.negY = rays[0].negY;
-  P.negZ = rays[0].negZ;
-  double dx[kPacket], dy[kPacket], dz[kPacket];
-  for (int r = 0; r < kPacket; ++r) {
-    const ShearedRay& ray = rays[r];
-    if (ray.negX != P.negX || ray.negY != P.negY || ray.negZ != P.negZ) return false;
-    P.ox[r] = ray.o.x; P.oy[r] = ray.o.y; P.oz[r] = ray.o.z;
-    P.ix[r] = ray.invD.x; P.iy[r] = ray.invD.y; P.iz[r] = ray.invD.z;
-    dx[r] = ray.d.x; dy[r] = ray.d.y; dz[r] = ray.d.z;
-    P.tMax[r] = tMax[r];
-    P.okx[r] = ray.okx; P.oky[r] = ray.oky; P.okz[r] = ray.okz;
-    P.sx[r] = ray.sx; P.sy[r] = ray.sy;
+APPEL_RAY_INLINE v4d Abs4(v4d x) {
+  const v4l m = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+  v4l b;
+  std::memcpy(&b, &x, sizeof b);
+  b &= m;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+/// Bit k set: the sign bit of lane k is set (for a compare's mask: lane k true).
+APPEL_RAY_INLINE int SignMask(v4d a) {
+#ifdef APPEL_RAY_AVX2
+  return _mm256_movemask_pd(a);
+#else
+  const __m128d a0 = {a[0], a[1]}, a1 = {a[2], a[3]};
+  return _mm_movemask_pd(a0) | (_mm_movemask_pd(a1) << 2);
+#endif
+}
+APPEL_RAY_INLINE int SignMask(v4l m) { return SignMask(reinterpret_cast<v4d&>(m)); }
+
+/// The three doubles at a + 3 * idx[k] as lanes k of x, y, z (rays come as n x 3 arrays).
+APPEL_RAY_INLINE void Gather3(const double* a, const int64_t* idx, v4d& x, v4d& y, v4d& z) {
+  const double *p0 = a + 3 * idx[0], *p1 = a + 3 * idx[1], *p2 = a + 3 * idx[2], *p3 = a + 3 * idx[3];
+  x = v4d{p0[0], p1[0], p2[0], p3[0]};
+  y = v4d{p0[1], p1[1], p2[1], p3[1]};
+  z = v4d{p0[2], p1[2], p2[2], p3[2]};
+}
+
+/// Rays g..g+3 of P from origins o and directions d: exactly what ShearedRay::Set computes for each
+/// (the same IEEE operations lane by lane; the axis choices as compare masks and blends).
+APPEL_RAY_INLINE void SetRays4(PacketRays& P, int g, v4d ox, v4d oy, v4d oz, v4d dx, v4d dy, v4d dz) {
+  Store4(P.ox + g, ox); Store4(P.oy + g, oy); Store4(P.oz + g, oz);
+  Store4(P.dx + g, dx); Store4(P.dy + g, dy); Store4(P.dz + g, dz);
+  const v4d one = Splat(1.0), grow = Splat(kGrow);
+  const v4d ix = one / dx, iy = one / dy, iz = one / dz;
+  Store4(P.ix + g, ix); Store4(P.iy + g, iy); Store4(P.iz + g, iz);
+  Store4(P.ixf + g, ix * grow); Store4(P.iyf + g, iy * grow); Store4(P.izf + g, iz * grow);
+  // kz = MaxDimension(|d|): x when |x| > |y| and |x| > |z|, y when not |x| > |y| but |y| > |z|, else z.
+  const v4d ax = Abs4(dx), ay = Abs4(dy), az = Abs4(dz);
+  const v4l xy = ax > ay, z0 = xy & (ax > az), z1 = ~xy & (ay > az);
+  const v4d dkz = z0 ? dx : (z1 ? dy : dz);
+  const v4d dkx = z0 ? dy : (z1 ? dz : dx), dky = z0 ? dz : (z1 ? dx : dy);
+  const v4d okx = z0 ? oy : (z1 ? oz : ox), oky = z0 ? oz : (z1 ? ox : oy);
+  const v4l swap = dkz < Splat(0.0);  // keep the winding: kx and ky exchanged
+  const v4d Dkx = swap ? dky : dkx, Dky = swap ? dkx : dky;
+  Store4(P.sx + g, Dkx / dkz);
+  Store4(P.sy + g, Dky / dkz);
+  Store4(P.sz + g, z0 ? ix : (z1 ? iy : iz));
+  Store4(P.okx + g, swap ? oky : okx);
+  Store4(P.oky + g, swap ? okx : oky);
+  Store4(P.okz + g, z0 ? ox : (z1 ? oy : oz));
+  // The axis order per lane: kz = 0 -> (1, 2), 1 -> (2, 0), 2 -> (0, 1), kx and ky exchanged on swap.
+  const v4l c0 = {0, 0, 0, 0}, c1 = {1, 1, 1, 1}, c2 = {2, 2, 2, 2};
+  const v4l kx0 = z0 ? c1 : (z1 ? c2 : c0), ky0 = z0 ? c2 : (z1 ? c0 : c1);
+  const v4l kz = z0 ? c0 : (z1 ? c1 : c2), kx = swap ? ky0 : kx0, ky = swap ? kx0 : ky0;
+  std::memcpy(P.rkx + g, &kx, sizeof kx);
+  std::memcpy(P.rky + g, &ky, sizeof ky);
+  std::memcpy(P.rkz + g, &kz, sizeof kz);
+  const int m0 = SignMask(z0), m1 = SignMask(z1), ms = SignMask(swap);
+  const bool same = (m0 == 0 || m0 == 15) && (m1 == 0 || m1 == 15) && (ms == 0 || ms == 15);
+  P.kx[g / 4] = same ? static_cast<int>(kx[0]) : -1;
+  P.ky[g / 4] = static_cast<int>(ky[0]);
+  P.kz[g / 4] = static_cast<int>(kz[0]);
+  P.signX[g / 4] = SignMask(ix);
+  P.signY[g / 4] = SignMask(iy);
+  P.signZ[g / 4] = SignMask(iz);
+}
+
+/// Ray r of P as the single-ray traversals and the triangle test take it (the fields Set computes).
+APPEL_RAY_INLINE ShearedRay Lane(const PacketRays& P, int r) {
+  ShearedRay s;
+  s.o = Point3(P.ox[r], P.oy[r], P.oz[r]);
+  s.d = Vector3(P.dx[r], P.dy[r], P.dz[r]);
+  s.invD = Vector3(P.ix[r], P.iy[r], P.iz[r]);
+  s.negX = std::signbit(P.ix[r]);
+  s.negY = std::signbit(P.iy[r]);
+  s.negZ = std::signbit(P.iz[r]);
+  s.kx = static_cast<int>(P.rkx[r]);
+  s.ky = static_cast<int>(P.rky[r]);
+  s.kz = static_cast<int>(P.rkz[r]);
+  s.sx = P.sx[r];
+  s.sy = P.sy[r];
+  s.sz = P.sz[r];
+  s.okx = P.okx[r];
+  s.oky = P.oky[r];
+  s.okz = P.okz[r];
+  return s;
+}
+
+/// v moved by one bit step: toward +inf in lanes where off > 0, toward -inf where off < 0 (NextUp,
+/// NextDown lane by lane, bit for bit); unchanged elsewhere.
+APPEL_RAY_INLINE v4d StepAway4(v4d v, v4d off) {
+  const v4d zero = Splat(0.0);
+  const v4l up = off > zero, down = off < zero;
+  const v4l special = (v == zero) | ~(Abs4(v) < Splat(kInf));
+  if (SignMask(special) != 0) {
+    // A zero, an infinity or NaN somewhere (rare): the scalar steps, lane by lane.
+    for (int k = 0; k < 4; ++k) v[k] = up[k] ? NextUp(v[k]) : (down[k] ? NextDown(v[k]) : v[k]);
+    return v;
   }
-  for (int g = 0; g < kPacket / 4; ++g) {
-    const ShearedRay* q = rays + 4 * g;
-    const bool same = q[1].kx == q[0].kx && q[2].kx == q[0].kx && q[3].kx == q[0].kx && q[1].ky == q[0].ky &&
-                      q[2].ky == q[0].ky && q[3].ky == q[0].ky;  // kz follows from kx, ky
-    P.kx[g] = same ? q[0].kx : -1;
-    P.ky[g] = q[0].ky;
-    P.kz[g] = q[0].kz;
-  }
-  // Bounds over the packet, four lanes at a time; a zero direction component (infinite inverse) or a
-  // non-finite origin sends the packet ray by ray.
-  const double* src[3][3] = {{P.ox, P.oy, P.oz}, {P.ix, P.iy, P.iz}, {dx, dy, dz}};
+  // Finite and nonzero: away from zero (bits + 1) when stepping the way of v's sign, else toward it.
+  v4l b;
+  std::memcpy(&b, &v, sizeof b);
+  const v4l away = (up & (v > zero)) | (down & (v < zero));
+  const v4l one = {1, 1, 1, 1};
+  const v4l r = (up | down) ? (away ? b + one : b - one) : b;
+  std::memcpy(&v, &r, sizeof v);
+  return v;
+}
+
+/// OffsetOrigin for four points lane by lane (the same IEEE operations, the same bit steps).
+APPEL_RAY_INLINE void OffsetOrigin4(v4d& px, v4d& py, v4d& pz, v4d ex, v4d ey, v4d ez, v4d nx, v4d ny, v4d nz,
+                                    v4d wx, v4d wy, v4d wz) {
+  const v4d dist = Abs4(nx) * ex + Abs4(ny) * ey + Abs4(nz) * ez;
+  v4d offX = nx * dist, offY = ny * dist, offZ = nz * dist;
+  const v4l flip = wx * nx + wy * ny + wz * nz < Splat(0.0);
+  offX = flip ? -offX : offX;
+  offY = flip ? -offY : offY;
+  offZ = flip ? -offZ : offZ;
+  px = StepAway4(px + offX, offX);
+  py = StepAway4(py + offY, offY);
+  pz = StepAway4(pz + offZ, offZ);
+}
+
+/// True when rays g0 .. g0 + lanes - 1 of P (lanes 16 or 4) are coherent enough to trace together, and
+/// then their bounds and signs are set: false when direction signs differ, a direction component is
+/// zero (its inverse infinite) or an origin is not finite, or the beam (origin spread plus direction
+/// spread over the scene) is wider than a fraction of the scene.
+APPEL_RAY_INLINE bool PacketCoherent(PacketRays& P, double sceneDiag, int g0, int lanes) {
+  const int q0 = g0 / 4, q1 = (g0 + lanes) / 4;
+  const int sx = P.signX[q0], sy = P.signY[q0], sz = P.signZ[q0];
+  if ((sx != 0 && sx != 15) || (sy != 0 && sy != 15) || (sz != 0 && sz != 15)) return false;
+  for (int q = q0 + 1; q < q1; ++q)
+    if (P.signX[q] != sx || P.signY[q] != sy || P.signZ[q] != sz) return false;
+  P.negX = sx & 1;
+  P.negY = sy & 1;
+  P.negZ = sz & 1;
+  // Bounds over the rays, four lanes at a time.
+  const double* src[3][3] = {{P.ox, P.oy, P.oz}, {P.ix, P.iy, P.iz}, {P.dx, P.dy, P.dz}};
   double lo[3][3], hi[3][3];
   for (int w = 0; w < 3; ++w)
     for (int a = 0; a < 3; ++a) {
-      v4d l = Load4(src[w][a]), h = l;
-      for (int g = 4; g < kPacket; g += 4) {
+      v4d l = Load4(src[w][a] + g0), h = l;
+      for (int g = g0 + 4; g < g0 + lanes; g += 4) {
         const v4d x = Load4(src[w][a] + g);
         l = Min4(l, x);
         h = Max4(h, x);
@@ -499,7 +611,7 @@ APPEL_RAY_INLINE bool MakePacket(const ShearedRay* rays, const double* tMax, dou
     P.iflo[a] = lo[1][a] * kGrow; P.ifhi[a] = hi[1][a] * kGrow;
     dmax = std::max(dmax, std::max(std::fabs(lo[2][a]), std::fabs(hi[2][a])));
   }
-  for (int r = 0; r < kPacket; ++r) { P.ixf[r] = P.ix[r] * kGrow; P.iyf[r] = P.iy[r] * kGrow; P.izf[r] = P.iz[r] * kGrow; }
+  P.sameDir = P.ilo[0] == P.ihi[0] && P.ilo[1] == P.ihi[1] && P.ilo[2] == P.ihi[2];
   // The beam's width across the scene: origin spread plus direction spread (relative to the longest
   // direction component) times the scene diagonal.
   for (int a = 0; a < 3; ++a)
@@ -507,9 +619,10 @@ APPEL_RAY_INLINE bool MakePacket(const ShearedRay* rays, const double* tMax, dou
   return spread <= sceneDiag * kPacketSpread;
 }
 
+template <int kLanes>
 APPEL_RAY_INLINE double PacketMax(const double* tMax) {
   v4d m = Load4(tMax);
-  for (int g = 4; g < kPacket; g += 4) m = Max4(m, Load4(tMax + g));
+  for (int g = 4; g < kLanes; g += 4) m = Max4(m, Load4(tMax + g));
   const double a = m[0] > m[1] ? m[0] : m[1], b = m[2] > m[3] ? m[2] : m[3];
   return a > b ? a : b;
 }
@@ -527,15 +640,6 @@ APPEL_RAY_INLINE v4d NearLo(v4d plane, v4d oNear, v4d iLo, v4d iHi) {
 APPEL_RAY_INLINE v4d FarHi(v4d plane, v4d oFar, v4d iLo, v4d iHi) {
   const v4d x = plane - oFar;
   return Max4(x * iHi, x * iLo);
-}
-
-APPEL_RAY_INLINE v4d Abs4(v4d x) {
-  const v4l m = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
-  v4l b;
-  std::memcpy(&b, &x, sizeof b);
-  b &= m;
-  std::memcpy(&x, &b, sizeof x);
-  return x;
 }
 
 /// Bit k set: HitTriangle rejects ray g + k of the packet at its first step (two certain edge-function
@@ -567,14 +671,20 @@ APPEL_RAY_INLINE int EdgeSignReject(const TriangleRecord& tri, const PacketRays&
 /// them (interval test, conservative for every ray), a leaf is tested per ray with each ray's own slab
 /// test (the same formulas as the single-ray path) and then its triangles. visit[r] sees ray r's
 /// triangles; P.tMax[r] is ray r's tMax (a visitor that returns true ends ray r).
-template <bool kOrdered, typename Visitor>
-APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* tris, PacketRays& P, Visitor* visit) {
+/// kSameDir: every ray of the packet has the same direction (shadow rays toward a distant light), so
+/// the inverse bounds are equal and one product per slab is the interval's end (the same value the
+/// min / max of the two equal products gives).
+/// The packet is rays g0 .. g0 + kLanes - 1 of P (kLanes 16, or 4: a coherent group of an incoherent
+/// packet).
+template <bool kOrdered, bool kSameDir, int kLanes, typename Visitor>
+APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* tris, PacketRays& P, int g0,
+                                  Visitor* visit) {
   const size_t loOff = offsetof(WideNode, lo), hiOff = offsetof(WideNode, hi), axisBytes = sizeof(v4d);
   const size_t nx = (P.negX ? hiOff : loOff), fx = (P.negX ? loOff : hiOff);
   const size_t ny = (P.negY ? hiOff : loOff) + axisBytes, fy = (P.negY ? loOff : hiOff) + axisBytes;
   const size_t nz = (P.negZ ? hiOff : loOff) + 2 * axisBytes, fz = (P.negZ ? loOff : hiOff) + 2 * axisBytes;
   const v4d zero = Splat(0.0);
-  double tFar = PacketMax(P.tMax);
+  double tFar = PacketMax<kLanes>(P.tMax + g0);
   APPEL_RAY_COUNT(rayStatPackets);
   // Per axis: near planes take the smallest t over the packet, far planes the largest. With inv > 0
   // the near t is smallest at the largest origin (ohi) and the far t largest at olo; with inv < 0
@@ -598,12 +708,22 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
       const char* base = reinterpret_cast<const char*>(&nodes[cur.ref.child]);
       const ChildRef* ref = nodes[cur.ref.child].ref;
       APPEL_RAY_COUNT(rayStatNodes);
-      const v4d txn = NearLo(*reinterpret_cast<const v4d*>(base + nx), oN[0], iL[0], iH[0]);
-      const v4d txf = FarHi(*reinterpret_cast<const v4d*>(base + fx), oF[0], fL[0], fH[0]);
-      const v4d tyn = NearLo(*reinterpret_cast<const v4d*>(base + ny), oN[1], iL[1], iH[1]);
-      const v4d tyf = FarHi(*reinterpret_cast<const v4d*>(base + fy), oF[1], fL[1], fH[1]);
-      const v4d tzn = NearLo(*reinterpret_cast<const v4d*>(base + nz), oN[2], iL[2], iH[2]);
-      const v4d tzf = FarHi(*reinterpret_cast<const v4d*>(base + fz), oF[2], fL[2], fH[2]);
+      v4d txn, txf, tyn, tyf, tzn, tzf;
+      if (kSameDir) {
+        txn = (*reinterpret_cast<const v4d*>(base + nx) - oN[0]) * iL[0];
+        txf = (*reinterpret_cast<const v4d*>(base + fx) - oF[0]) * fL[0];
+        tyn = (*reinterpret_cast<const v4d*>(base + ny) - oN[1]) * iL[1];
+        tyf = (*reinterpret_cast<const v4d*>(base + fy) - oF[1]) * fL[1];
+        tzn = (*reinterpret_cast<const v4d*>(base + nz) - oN[2]) * iL[2];
+        tzf = (*reinterpret_cast<const v4d*>(base + fz) - oF[2]) * fL[2];
+      } else {
+        txn = NearLo(*reinterpret_cast<const v4d*>(base + nx), oN[0], iL[0], iH[0]);
+        txf = FarHi(*reinterpret_cast<const v4d*>(base + fx), oF[0], fL[0], fH[0]);
+        tyn = NearLo(*reinterpret_cast<const v4d*>(base + ny), oN[1], iL[1], iH[1]);
+        tyf = FarHi(*reinterpret_cast<const v4d*>(base + fy), oF[1], fL[1], fH[1]);
+        tzn = NearLo(*reinterpret_cast<const v4d*>(base + nz), oN[2], iL[2], iH[2]);
+        tzf = FarHi(*reinterpret_cast<const v4d*>(base + fz), oF[2], fL[2], fH[2]);
+      }
       const v4d tn = Max4(Max4(Max4(txn, zero), tyn), tzn);
       const v4d tf = Min4(Min4(Min4(txf, Splat(tFar)), tyf), tzf);
       int mask = LessEqualMask(tn, tf);
@@ -639,7 +759,7 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
       const v4d nX = Splat(P.negX ? parent.hi[0][k] : parent.lo[0][k]), fX = Splat(P.negX ? parent.lo[0][k] : parent.hi[0][k]);
       const v4d nY = Splat(P.negY ? parent.hi[1][k] : parent.lo[1][k]), fY = Splat(P.negY ? parent.lo[1][k] : parent.hi[1][k]);
       const v4d nZ = Splat(P.negZ ? parent.hi[2][k] : parent.lo[2][k]), fZ = Splat(P.negZ ? parent.lo[2][k] : parent.hi[2][k]);
-      for (int g = 0; g < kPacket; g += 4) {
+      for (int g = g0; g < g0 + kLanes; g += 4) {
         const v4d ox = Load4(P.ox + g), oy = Load4(P.oy + g), oz = Load4(P.oz + g);
         v4d tn = Max4((nX - ox) * Load4(P.ix + g), zero);
         tn = Max4((nY - oy) * Load4(P.iy + g), tn);
@@ -655,7 +775,7 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
             const int r = g + __builtin_ctz(mask);
             mask &= mask - 1;
             for (int32_t q = cur.ref.child; q < cur.ref.child + cur.ref.count; ++q)
-              if (visit[r](tris[q], P.tMax[r])) { P.tMax[r] = -1; break; }  // ray r is done
+              if (visit[r](Lane(P, r), tris[q], P.tMax[r])) { P.tMax[r] = -1; break; }  // ray r is done
           }
           continue;
         }
@@ -666,11 +786,11 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
           const int live = mask & ~EdgeSignReject(tris[q], P, g);
           for (int bits = live; bits; bits &= bits - 1) {
             const int r = g + __builtin_ctz(bits);
-            if (visit[r](tris[q], P.tMax[r])) { P.tMax[r] = -1; mask &= ~(1 << (r - g)); }
+            if (visit[r](Lane(P, r), tris[q], P.tMax[r])) { P.tMax[r] = -1; mask &= ~(1 << (r - g)); }
           }
         }
       }
-      tFar = PacketMax(P.tMax);
+      tFar = PacketMax<kLanes>(P.tMax + g0);
       if (tFar < 0) return;
     }
   pop:
@@ -686,7 +806,7 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
 
 APPEL_RAY_TARGET bool Intersect(const RayTrees& trees, const Point3& o, const Vector3& d, double tMax, RayHit* hit) {
   const ShearedRay ray(o, d);
-  FirstHitVisit visit(ray, trees.tris);
+  FirstHitVisit visit(trees.tris);
   Traverse<true>(trees, ray, tMax, visit);
   if (visit.found) *hit = visit.best;
   return visit.found;
@@ -695,14 +815,14 @@ APPEL_RAY_TARGET bool Intersect(const RayTrees& trees, const Point3& o, const Ve
 APPEL_RAY_TARGET bool Occluded(const RayTrees& trees, const Point3& o, const Vector3& d, double tMax, int32_t excludeA,
                                int32_t excludeB) {
   const ShearedRay ray(o, d);
-  AnyHitVisit visit(ray, excludeA, excludeB);
+  AnyHitVisit visit(excludeA, excludeB);
   Traverse<false>(trees, ray, tMax, visit);
   return visit.blocked;
 }
 
 APPEL_RAY_TARGET int32_t CountHits(const RayTrees& trees, const Point3& o, const Vector3& d, double tMax) {
   const ShearedRay ray(o, d);
-  CountVisit visit(ray);
+  CountVisit visit;
   Traverse<false>(trees, ray, tMax, visit);
   return visit.Count();
 }
@@ -726,6 +846,53 @@ APPEL_RAY_INLINE void StoreFirstHit(const RayTrees& trees, const FirstHitVisit& 
   }
 }
 
+/// Rays g0 .. g0 + kLanes - 1 of P traced together (P's bounds set by PacketCoherent for them).
+template <bool kOrdered, int kLanes, typename Visitor>
+APPEL_RAY_INLINE void TraceTogether(const RayTrees& trees, PacketRays& P, int g0, Visitor* visit) {
+  if (P.sameDir) TracePacket<kOrdered, true, kLanes>(trees.wide, trees.tris, P, g0, visit);
+  else TracePacket<kOrdered, false, kLanes>(trees.wide, trees.tris, P, g0, visit);
+}
+
+/// The n rays of P: as one packet when they are coherent; else each group of four that is coherent
+/// on its own as a packet of four (a silhouette or a shadow edge crossing a packet's beam leaves the
+/// others coherent), the rest ray by ray. Returns 1 when the sixteen went together.
+template <bool kOrdered, typename Visitor>
+APPEL_RAY_INLINE int64_t TraceRays(const RayTrees& trees, PacketRays& P, int n, Visitor* visit) {
+  if (trees.packets && n == kPacket) {
+    if (PacketCoherent(P, trees.sceneDiag, 0, kPacket)) {
+      TraceTogether<kOrdered, kPacket>(trees, P, 0, visit);
+      return 1;
+    }
+    for (int h = 0; h < kPacket; h += 8) {
+      if (PacketCoherent(P, trees.sceneDiag, h, 8)) {
+        TraceTogether<kOrdered, 8>(trees, P, h, visit);
+        continue;
+      }
+      for (int g = h; g < h + 8; g += 4) {
+        if (PacketCoherent(P, trees.sceneDiag, g, 4)) {
+          TraceTogether<kOrdered, 4>(trees, P, g, visit);
+        } else {
+          for (int r = g; r < g + 4; ++r) Traverse<kOrdered>(trees, Lane(P, r), P.tMax[r], visit[r]);
+        }
+      }
+    }
+    return 0;
+  }
+  for (int r = 0; r < n; ++r) Traverse<kOrdered>(trees, Lane(P, r), P.tMax[r], visit[r]);
+  return 0;
+}
+
+/// The indices of the rays of the packet starting at i0 (order null: i0, i0 + 1, ..); lanes past n
+/// repeat the last ray, so every lane group of four computes on real rays. Returns n.
+APPEL_RAY_INLINE int PacketIndices(const int32_t* order, int64_t i0, int64_t end, int64_t* index) {
+  const int n = static_cast<int>(std::min<int64_t>(kPacket, end - i0));
+  for (int r = 0; r < kPacket; ++r) {
+    const int64_t j = i0 + (r < n ? r : n - 1);
+    index[r] = order ? order[j] : j;
+  }
+  return n;
+}
+
 /// Rays order[begin..end) (order null: begin..end), answers stored at each ray's own index. Returns the
 /// number of packets traced together (the rest went ray by ray).
 APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,
@@ -733,62 +900,83 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
                                         double* t, double* point, double* pError) {
   int64_t index[kPacket];
   int64_t packets = 0;
-  ShearedRay rays[kPacket];
-  double tm[kPacket];
   FirstHitVisit visit[kPacket];
   PacketRays P;
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
-    const int n = static_cast<int>(std::min<int64_t>(kPacket, end - i0));
-    for (int r = 0; r < n; ++r) {
-      const int64_t i = index[r] = order ? order[i0 + r] : i0 + r;
-      rays[r].Set(Point3(o[3 * i], o[3 * i + 1], o[3 * i + 2]), Vector3(d[3 * i], d[3 * i + 1], d[3 * i + 2]));
-      tm[r] = tMax ? tMax[i] : kInf;
-      visit[r].Reset(rays[r], trees.tris);
+    const int n = PacketIndices(order, i0, end, index);
+    for (int g = 0; g < n; g += 4) {
+      v4d ox, oy, oz, dx, dy, dz;
+      Gather3(o, index + g, ox, oy, oz);
+      Gather3(d, index + g, dx, dy, dz);
+      SetRays4(P, g, ox, oy, oz, dx, dy, dz);
+      for (int k = 0; k < 4; ++k) P.tMax[g + k] = tMax ? tMax[index[g + k]] : kInf;
     }
-    if (trees.packets && n == kPacket && MakePacket(rays, tm, trees.sceneDiag, P)) {
-      TracePacket<true>(trees.wide, trees.tris, P, visit);
-      ++packets;
-    } else {
-      for (int r = 0; r < n; ++r) Traverse<true>(trees, rays[r], tm[r], visit[r]);
-    }
+    for (int r = 0; r < n; ++r) visit[r].Reset(trees.tris);
+    packets += TraceRays<true>(trees, P, n, visit);
     for (int r = 0; r < n; ++r) StoreFirstHit(trees, visit[r], index[r], face, tri, t, point, pError);
   }
   return packets;
 }
 
+/// Shadow rays: each origin moved off its surface (OffsetOrigin, four at a time) when it names a start
+/// face, then the rays set up four at a time and traced as OccludedBatch describes.
 APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,
                                        const int32_t* exclude, int excludeCols, const double* pError,
                                        const int32_t* order, int64_t begin, int64_t end, uint8_t* out) {
   int64_t index[kPacket];
   int64_t packets = 0;
-  ShearedRay rays[kPacket];
-  double tm[kPacket];
   AnyHitVisit visit[kPacket];
   PacketRays P;
+  const v4d g7 = Splat(Gamma(7)), unit = Splat(1.0), noLimit = Splat(kInf);
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
-    const int n = static_cast<int>(std::min<int64_t>(kPacket, end - i0));
-    for (int r = 0; r < n; ++r) {
-      const int64_t i = index[r] = order ? order[i0 + r] : i0 + r;
-      const Point3 p(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
-      const Vector3 v(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
-      const int32_t exA = excludeCols > 0 ? exclude[excludeCols * i] : -1;
-      const int32_t exB = excludeCols > 1 ? exclude[excludeCols * i + 1] : -1;
-      const Vector3 w = toTarget ? v - p : v;
-      Point3 start = p;
-      if (exA >= 0 && exA < trees.faceCount) {
-        const Vector3 err = pError ? Vector3(pError[3 * i], pError[3 * i + 1], pError[3 * i + 2]) : Abs(p) * Gamma(7);
-        start = OffsetOrigin(p, err, trees.faceNormal[exA], w);
+    const int n = PacketIndices(order, i0, end, index);
+    for (int g = 0; g < n; g += 4) {
+      v4d px, py, pz, vx, vy, vz;
+      Gather3(o, index + g, px, py, pz);
+      Gather3(d, index + g, vx, vy, vz);
+      // The start face of each ray (the first excluded one) and whether it is a face of the scene.
+      int32_t startFace[4];
+      int offsetLanes = 0;
+      for (int k = 0; k < 4; ++k) {
+        const int64_t i = index[g + k];
+        const int32_t exA = excludeCols > 0 ? exclude[excludeCols * i] : -1;
+        const int32_t exB = excludeCols > 1 ? exclude[excludeCols * i + 1] : -1;
+        if (g + k < n) visit[g + k].Reset(exA, exB);
+        const bool own = exA >= 0 && exA < trees.faceCount;
+        startFace[k] = own ? exA : -1;
+        offsetLanes |= own << k;
       }
-      rays[r].Set(start, toTarget ? v - start : v);
-      tm[r] = toTarget ? 1.0 : kInf;
-      visit[r].Reset(rays[r], exA, exB);
+      const v4d wx = toTarget ? vx - px : vx, wy = toTarget ? vy - py : vy, wz = toTarget ? vz - pz : vz;
+      v4d sx = px, sy = py, sz = pz;
+      if (offsetLanes) {
+        v4d ex, ey, ez;
+        if (pError) {
+          Gather3(pError, index + g, ex, ey, ez);
+        } else {
+          ex = Abs4(px) * g7;
+          ey = Abs4(py) * g7;
+          ez = Abs4(pz) * g7;
+        }
+        const Vector3 none(0, 0, 0);
+        const Vector3* nr[4];
+        for (int k = 0; k < 4; ++k) nr[k] = startFace[k] >= 0 ? &trees.faceNormal[startFace[k]] : &none;
+        const v4d nx = {nr[0]->x, nr[1]->x, nr[2]->x, nr[3]->x};
+        const v4d ny = {nr[0]->y, nr[1]->y, nr[2]->y, nr[3]->y};
+        const v4d nz = {nr[0]->z, nr[1]->z, nr[2]->z, nr[3]->z};
+        OffsetOrigin4(sx, sy, sz, ex, ey, ez, nx, ny, nz, wx, wy, wz);
+        if (offsetLanes != 15) {  // lanes without a start face keep their origin
+          const v4l own = {-(offsetLanes & 1), -((offsetLanes >> 1) & 1), -((offsetLanes >> 2) & 1),
+                           -((offsetLanes >> 3) & 1)};
+          sx = own ? sx : px;
+          sy = own ? sy : py;
+          sz = own ? sz : pz;
+        }
+      }
+      if (toTarget) SetRays4(P, g, sx, sy, sz, vx - sx, vy - sy, vz - sz);
+      else SetRays4(P, g, sx, sy, sz, vx, vy, vz);
+      Store4(P.tMax + g, toTarget ? unit : noLimit);
     }
-    if (trees.packets && n == kPacket && MakePacket(rays, tm, trees.sceneDiag, P)) {
-      TracePacket<false>(trees.wide, trees.tris, P, visit);
-      ++packets;
-    } else {
-      for (int r = 0; r < n; ++r) Traverse<false>(trees, rays[r], tm[r], visit[r]);
-    }
+    packets += TraceRays<false>(trees, P, n, visit);
     for (int r = 0; r < n; ++r) out[index[r]] = visit[r].blocked ? 1 : 0;
   }
   return packets;
