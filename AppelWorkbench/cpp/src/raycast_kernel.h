@@ -538,24 +538,29 @@ APPEL_RAY_INLINE ShearedRay Lane(const PacketRays& P, int r) {
   return s;
 }
 
-/// v moved by one bit step: toward +inf in lanes where off > 0, toward -inf where off < 0 (NextUp,
-/// NextDown lane by lane, bit for bit); unchanged elsewhere.
-APPEL_RAY_INLINE v4d StepAway4(v4d v, v4d off) {
-  const v4d zero = Splat(0.0);
-  const v4l up = off > zero, down = off < zero;
-  const v4l special = (v == zero) | ~(Abs4(v) < Splat(kInf));
-  if (SignMask(special) != 0) {
-    // A zero, an infinity or NaN somewhere (rare): the scalar steps, lane by lane.
-    for (int k = 0; k < 4; ++k) v[k] = up[k] ? NextUp(v[k]) : (down[k] ? NextDown(v[k]) : v[k]);
-    return v;
-  }
-  // Finite and nonzero: away from zero (bits + 1) when stepping the way of v's sign, else toward it.
-  v4l b;
+/// Lanes that are zero, infinite or NaN (where a bit step needs NextUp's special cases).
+APPEL_RAY_INLINE v4l NotFiniteNonzero(v4d v) { return (v == Splat(0.0)) | ~(Abs4(v) < Splat(kInf)); }
+
+/// v moved one bit step toward +inf where off > 0 and toward -inf where off < 0, for finite nonzero v
+/// and finite off: bits + 1 (away from zero) when v and off have the same sign, bits - 1 otherwise
+/// (NextUp / NextDown bit for bit there).
+APPEL_RAY_INLINE v4d StepFinite4(v4d v, v4d off) {
+  typedef unsigned long long v4u __attribute__((vector_size(32)));
+  v4l b, o;
   std::memcpy(&b, &v, sizeof b);
-  const v4l away = (up & (v > zero)) | (down & (v < zero));
+  std::memcpy(&o, &off, sizeof o);
+  const v4l moves = off != Splat(0.0);
+  const v4u signs = reinterpret_cast<v4u>(b ^ o) >> 63;
+  const v4l differ = reinterpret_cast<v4l>(signs);  // 1 where the signs differ
   const v4l one = {1, 1, 1, 1};
-  const v4l r = (up | down) ? (away ? b + one : b - one) : b;
+  const v4l r = b + ((one - differ - differ) & moves);
   std::memcpy(&v, &r, sizeof v);
+  return v;
+}
+
+/// The same step for any v, lane by lane with the scalar NextUp / NextDown (zeros, infinities, NaN).
+APPEL_RAY_INLINE v4d StepAnyScalar4(v4d v, v4d off) {
+  for (int k = 0; k < 4; ++k) v[k] = off[k] > 0 ? NextUp(v[k]) : (off[k] < 0 ? NextDown(v[k]) : v[k]);
   return v;
 }
 
@@ -568,9 +573,17 @@ APPEL_RAY_INLINE void OffsetOrigin4(v4d& px, v4d& py, v4d& pz, v4d ex, v4d ey, v
   offX = flip ? -offX : offX;
   offY = flip ? -offY : offY;
   offZ = flip ? -offZ : offZ;
-  px = StepAway4(px + offX, offX);
-  py = StepAway4(py + offY, offY);
-  pz = StepAway4(pz + offZ, offZ);
+  const v4d vx = px + offX, vy = py + offY, vz = pz + offZ;
+  const v4l special = NotFiniteNonzero(vx) | NotFiniteNonzero(vy) | NotFiniteNonzero(vz);
+  if (SignMask(special) == 0) {
+    px = StepFinite4(vx, offX);
+    py = StepFinite4(vy, offY);
+    pz = StepFinite4(vz, offZ);
+  } else {  // rare: a component at zero, infinite or NaN
+    px = StepAnyScalar4(vx, offX);
+    py = StepAnyScalar4(vy, offY);
+    pz = StepAnyScalar4(vz, offZ);
+  }
 }
 
 /// True when rays g0 .. g0 + lanes - 1 of P (lanes 16 or 4) are coherent enough to trace together, and
@@ -586,10 +599,20 @@ APPEL_RAY_INLINE bool PacketCoherent(PacketRays& P, double sceneDiag, int g0, in
   P.negX = sx & 1;
   P.negY = sy & 1;
   P.negZ = sz & 1;
-  // Bounds over the rays, four lanes at a time.
+  // Bounds over the rays, four lanes at a time; when every direction is the same (as bits: equal
+  // values of one sign), the direction and inverse bounds are that ray's.
   const double* src[3][3] = {{P.ox, P.oy, P.oz}, {P.ix, P.iy, P.iz}, {P.dx, P.dy, P.dz}};
   double lo[3][3], hi[3][3];
-  for (int w = 0; w < 3; ++w)
+  v4l differ = {0, 0, 0, 0};
+  for (int g = g0; g < g0 + lanes; g += 4)
+    differ |= (Load4(P.dx + g) != Splat(P.dx[g0])) | (Load4(P.dy + g) != Splat(P.dy[g0])) |
+              (Load4(P.dz + g) != Splat(P.dz[g0]));
+  const bool sameDir = SignMask(differ) == 0;
+  if (sameDir) {
+    for (int w = 1; w < 3; ++w)
+      for (int a = 0; a < 3; ++a) lo[w][a] = hi[w][a] = src[w][a][g0];
+  }
+  for (int w = 0; w < (sameDir ? 1 : 3); ++w)
     for (int a = 0; a < 3; ++a) {
       v4d l = Load4(src[w][a] + g0), h = l;
       for (int g = g0 + 4; g < g0 + lanes; g += 4) {
@@ -611,7 +634,7 @@ APPEL_RAY_INLINE bool PacketCoherent(PacketRays& P, double sceneDiag, int g0, in
     P.iflo[a] = lo[1][a] * kGrow; P.ifhi[a] = hi[1][a] * kGrow;
     dmax = std::max(dmax, std::max(std::fabs(lo[2][a]), std::fabs(hi[2][a])));
   }
-  P.sameDir = P.ilo[0] == P.ihi[0] && P.ilo[1] == P.ihi[1] && P.ilo[2] == P.ihi[2];
+  P.sameDir = sameDir;
   // The beam's width across the scene: origin spread plus direction spread (relative to the longest
   // direction component) times the scene diagonal.
   for (int a = 0; a < 3; ++a)
@@ -919,31 +942,35 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
 }
 
 /// Shadow rays: each origin moved off its surface (OffsetOrigin, four at a time) when it names a start
-/// face, then the rays set up four at a time and traced as OccludedBatch describes.
-APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,
-                                       const int32_t* exclude, int excludeCols, const double* pError,
-                                       const int32_t* order, int64_t begin, int64_t end, uint8_t* out) {
+/// face, then the rays set up four at a time and traced as OccludedBatch describes. kCols: excluded
+/// face ids per ray (0, 1 or 2).
+template <int kCols>
+APPEL_RAY_INLINE int64_t OccludedRays(const RayTrees& trees, const double* o, const double* d, bool toTarget,
+                                      const int32_t* exclude, const double* pError, const int32_t* order,
+                                      int64_t begin, int64_t end, uint8_t* out) {
   int64_t index[kPacket];
   int64_t packets = 0;
   AnyHitVisit visit[kPacket];
   PacketRays P;
   const v4d g7 = Splat(Gamma(7)), unit = Splat(1.0), noLimit = Splat(kInf);
+  const uint32_t faceCount = static_cast<uint32_t>(trees.faceCount);
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
     const int n = PacketIndices(order, i0, end, index);
     for (int g = 0; g < n; g += 4) {
       v4d px, py, pz, vx, vy, vz;
       Gather3(o, index + g, px, py, pz);
       Gather3(d, index + g, vx, vy, vz);
-      // The start face of each ray (the first excluded one) and whether it is a face of the scene.
-      int32_t startFace[4];
+      // The start face of each ray (the first excluded one) when it is a face of the scene: its
+      // normal offsets the origin (lanes without one keep theirs).
+      int32_t normalOf[4];
       int offsetLanes = 0;
       for (int k = 0; k < 4; ++k) {
         const int64_t i = index[g + k];
-        const int32_t exA = excludeCols > 0 ? exclude[excludeCols * i] : -1;
-        const int32_t exB = excludeCols > 1 ? exclude[excludeCols * i + 1] : -1;
-        if (g + k < n) visit[g + k].Reset(exA, exB);
-        const bool own = exA >= 0 && exA < trees.faceCount;
-        startFace[k] = own ? exA : -1;
+        const int32_t exA = kCols > 0 ? exclude[kCols * i] : -1;
+        const int32_t exB = kCols > 1 ? exclude[kCols * i + 1] : -1;
+        visit[g + k].Reset(exA, exB);
+        const bool own = static_cast<uint32_t>(exA) < faceCount;  // 0 <= exA < faceCount
+        normalOf[k] = own ? exA : 0;
         offsetLanes |= own << k;
       }
       const v4d wx = toTarget ? vx - px : vx, wy = toTarget ? vy - py : vy, wz = toTarget ? vz - pz : vz;
@@ -957,14 +984,13 @@ APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, c
           ey = Abs4(py) * g7;
           ez = Abs4(pz) * g7;
         }
-        const Vector3 none(0, 0, 0);
-        const Vector3* nr[4];
-        for (int k = 0; k < 4; ++k) nr[k] = startFace[k] >= 0 ? &trees.faceNormal[startFace[k]] : &none;
-        const v4d nx = {nr[0]->x, nr[1]->x, nr[2]->x, nr[3]->x};
-        const v4d ny = {nr[0]->y, nr[1]->y, nr[2]->y, nr[3]->y};
-        const v4d nz = {nr[0]->z, nr[1]->z, nr[2]->z, nr[3]->z};
+        const Vector3 *n0 = trees.faceNormal + normalOf[0], *n1 = trees.faceNormal + normalOf[1];
+        const Vector3 *n2 = trees.faceNormal + normalOf[2], *n3 = trees.faceNormal + normalOf[3];
+        const v4d nx = {n0->x, n1->x, n2->x, n3->x};
+        const v4d ny = {n0->y, n1->y, n2->y, n3->y};
+        const v4d nz = {n0->z, n1->z, n2->z, n3->z};
         OffsetOrigin4(sx, sy, sz, ex, ey, ez, nx, ny, nz, wx, wy, wz);
-        if (offsetLanes != 15) {  // lanes without a start face keep their origin
+        if (offsetLanes != 15) {
           const v4l own = {-(offsetLanes & 1), -((offsetLanes >> 1) & 1), -((offsetLanes >> 2) & 1),
                            -((offsetLanes >> 3) & 1)};
           sx = own ? sx : px;
@@ -980,6 +1006,14 @@ APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, c
     for (int r = 0; r < n; ++r) out[index[r]] = visit[r].blocked ? 1 : 0;
   }
   return packets;
+}
+
+APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,
+                                       const int32_t* exclude, int excludeCols, const double* pError,
+                                       const int32_t* order, int64_t begin, int64_t end, uint8_t* out) {
+  if (excludeCols >= 2) return OccludedRays<2>(trees, o, d, toTarget, exclude, pError, order, begin, end, out);
+  if (excludeCols == 1) return OccludedRays<1>(trees, o, d, toTarget, exclude, pError, order, begin, end, out);
+  return OccludedRays<0>(trees, o, d, toTarget, exclude, pError, order, begin, end, out);
 }
 
 APPEL_RAY_TARGET void CountHitsRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,
