@@ -55,6 +55,11 @@ Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n,
   return sse2::OffsetOrigin(p, pError, n, w);
 }
 
+void ShearRays(const double* origins, const double* directions, size_t n, RayIsa isa, ShearedRay* out) {
+  if (isa == RayIsa::Avx2 && RayScene::CpuHasAvx2()) avx2::ShearRaysRange(origins, directions, n, out);
+  else sse2::ShearRaysRange(origins, directions, n, out);
+}
+
 Status RayScene::Build(const double* vertices, size_t nv, const int32_t* triangles, const int32_t* triFace,
                        size_t nt) {
   for (size_t i = 0; i < 3 * nv; ++i)
@@ -305,6 +310,13 @@ void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, co
   lastPackets_ = ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
     return range(trees, o, d, toTarget, exclude, excludeCols, pError, ord, b, e, out);
   });
+}
+
+void RayScene::ShadowRayOrigins(const double* o, const double* d, bool toTarget, const int32_t* exclude,
+                                int excludeCols, const double* pError, size_t n, double* starts) const {
+  const RayTrees trees = Trees();
+  auto* range = isa_ == RayIsa::Avx2 ? &avx2::ShadowOriginsRange : &sse2::ShadowOriginsRange;
+  range(trees, o, d, toTarget, exclude, excludeCols, pError, 0, static_cast<int64_t>(n), starts);
 }
 
 void RayScene::CountHitsBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,

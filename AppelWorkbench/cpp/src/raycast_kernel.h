@@ -941,9 +941,58 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
   return packets;
 }
 
-/// Shadow rays: each origin moved off its surface (OffsetOrigin, four at a time) when it names a start
-/// face, then the rays set up four at a time and traced as OccludedBatch describes. kCols: excluded
-/// face ids per ray (0, 1 or 2).
+/// The start faces of shadow rays idx[0..3]: exA / exB the excluded face ids (-1: none), normalOf the
+/// face whose normal offsets the origin (the first excluded one when it is a face of the scene, else 0
+/// and the lane keeps its origin). Returns the lanes that move (bit k: lane k). kCols: ids per ray.
+template <int kCols>
+APPEL_RAY_INLINE int StartFaces4(const int32_t* exclude, const int64_t* idx, uint32_t faceCount, int32_t* exA,
+                                 int32_t* exB, int32_t* normalOf) {
+  int lanes = 0;
+  for (int k = 0; k < 4; ++k) {
+    exA[k] = kCols > 0 ? exclude[kCols * idx[k]] : -1;
+    exB[k] = kCols > 1 ? exclude[kCols * idx[k] + 1] : -1;
+    const bool own = static_cast<uint32_t>(exA[k]) < faceCount;  // 0 <= exA < faceCount
+    normalOf[k] = own ? exA[k] : 0;
+    lanes |= own << k;
+  }
+  return lanes;
+}
+
+/// Shadow-ray origins p of rays idx[0..3] moved off their start faces toward w (OffsetOrigin lane by
+/// lane, for the lanes that move); error bounds from pError (n x 3) or gamma(7)|p|.
+APPEL_RAY_INLINE void ShadowStarts4(const RayTrees& trees, const double* pError, const int64_t* idx, int lanes,
+                                    const int32_t* normalOf, v4d& px, v4d& py, v4d& pz, v4d wx, v4d wy, v4d wz) {
+  if (!lanes) return;
+  v4d ex, ey, ez;
+  if (pError) {
+    Gather3(pError, idx, ex, ey, ez);
+  } else {
+    const v4d g7 = Splat(Gamma(7));
+    ex = Abs4(px) * g7;
+    ey = Abs4(py) * g7;
+    ez = Abs4(pz) * g7;
+  }
+  const Vector3 *n0 = trees.faceNormal + normalOf[0], *n1 = trees.faceNormal + normalOf[1];
+  const Vector3 *n2 = trees.faceNormal + normalOf[2], *n3 = trees.faceNormal + normalOf[3];
+  const v4d nx = {n0->x, n1->x, n2->x, n3->x};
+  const v4d ny = {n0->y, n1->y, n2->y, n3->y};
+  const v4d nz = {n0->z, n1->z, n2->z, n3->z};
+  v4d sx = px, sy = py, sz = pz;
+  OffsetOrigin4(sx, sy, sz, ex, ey, ez, nx, ny, nz, wx, wy, wz);
+  if (lanes == 15) {
+    px = sx;
+    py = sy;
+    pz = sz;
+    return;
+  }
+  const v4l own = {-(lanes & 1), -((lanes >> 1) & 1), -((lanes >> 2) & 1), -((lanes >> 3) & 1)};
+  px = own ? sx : px;
+  py = own ? sy : py;
+  pz = own ? sz : pz;
+}
+
+/// Shadow rays: each origin moved off its start face, then the rays set up four at a time and traced
+/// as OccludedBatch describes. kCols: excluded face ids per ray (0, 1 or 2).
 template <int kCols>
 APPEL_RAY_INLINE int64_t OccludedRays(const RayTrees& trees, const double* o, const double* d, bool toTarget,
                                       const int32_t* exclude, const double* pError, const int32_t* order,
@@ -952,7 +1001,7 @@ APPEL_RAY_INLINE int64_t OccludedRays(const RayTrees& trees, const double* o, co
   int64_t packets = 0;
   AnyHitVisit visit[kPacket];
   PacketRays P;
-  const v4d g7 = Splat(Gamma(7)), unit = Splat(1.0), noLimit = Splat(kInf);
+  const v4d unit = Splat(1.0), noLimit = Splat(kInf);
   const uint32_t faceCount = static_cast<uint32_t>(trees.faceCount);
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
     const int n = PacketIndices(order, i0, end, index);
@@ -960,52 +1009,72 @@ APPEL_RAY_INLINE int64_t OccludedRays(const RayTrees& trees, const double* o, co
       v4d px, py, pz, vx, vy, vz;
       Gather3(o, index + g, px, py, pz);
       Gather3(d, index + g, vx, vy, vz);
-      // The start face of each ray (the first excluded one) when it is a face of the scene: its
-      // normal offsets the origin (lanes without one keep theirs).
-      int32_t normalOf[4];
-      int offsetLanes = 0;
-      for (int k = 0; k < 4; ++k) {
-        const int64_t i = index[g + k];
-        const int32_t exA = kCols > 0 ? exclude[kCols * i] : -1;
-        const int32_t exB = kCols > 1 ? exclude[kCols * i + 1] : -1;
-        visit[g + k].Reset(exA, exB);
-        const bool own = static_cast<uint32_t>(exA) < faceCount;  // 0 <= exA < faceCount
-        normalOf[k] = own ? exA : 0;
-        offsetLanes |= own << k;
+      int32_t exA[4], exB[4], normalOf[4];
+      const int lanes = StartFaces4<kCols>(exclude, index + g, faceCount, exA, exB, normalOf);
+      for (int k = 0; k < 4; ++k) visit[g + k].Reset(exA[k], exB[k]);
+      if (toTarget) {
+        ShadowStarts4(trees, pError, index + g, lanes, normalOf, px, py, pz, vx - px, vy - py, vz - pz);
+        SetRays4(P, g, px, py, pz, vx - px, vy - py, vz - pz);
+      } else {
+        ShadowStarts4(trees, pError, index + g, lanes, normalOf, px, py, pz, vx, vy, vz);
+        SetRays4(P, g, px, py, pz, vx, vy, vz);
       }
-      const v4d wx = toTarget ? vx - px : vx, wy = toTarget ? vy - py : vy, wz = toTarget ? vz - pz : vz;
-      v4d sx = px, sy = py, sz = pz;
-      if (offsetLanes) {
-        v4d ex, ey, ez;
-        if (pError) {
-          Gather3(pError, index + g, ex, ey, ez);
-        } else {
-          ex = Abs4(px) * g7;
-          ey = Abs4(py) * g7;
-          ez = Abs4(pz) * g7;
-        }
-        const Vector3 *n0 = trees.faceNormal + normalOf[0], *n1 = trees.faceNormal + normalOf[1];
-        const Vector3 *n2 = trees.faceNormal + normalOf[2], *n3 = trees.faceNormal + normalOf[3];
-        const v4d nx = {n0->x, n1->x, n2->x, n3->x};
-        const v4d ny = {n0->y, n1->y, n2->y, n3->y};
-        const v4d nz = {n0->z, n1->z, n2->z, n3->z};
-        OffsetOrigin4(sx, sy, sz, ex, ey, ez, nx, ny, nz, wx, wy, wz);
-        if (offsetLanes != 15) {
-          const v4l own = {-(offsetLanes & 1), -((offsetLanes >> 1) & 1), -((offsetLanes >> 2) & 1),
-                           -((offsetLanes >> 3) & 1)};
-          sx = own ? sx : px;
-          sy = own ? sy : py;
-          sz = own ? sz : pz;
-        }
-      }
-      if (toTarget) SetRays4(P, g, sx, sy, sz, vx - sx, vy - sy, vz - sz);
-      else SetRays4(P, g, sx, sy, sz, vx, vy, vz);
       Store4(P.tMax + g, toTarget ? unit : noLimit);
     }
     packets += TraceRays<false>(trees, P, n, visit);
     for (int r = 0; r < n; ++r) out[index[r]] = visit[r].blocked ? 1 : 0;
   }
   return packets;
+}
+
+/// The origins OccludedRays traces from, for rays [begin, end) (tests compare them with OffsetOrigin).
+template <int kCols>
+APPEL_RAY_INLINE void ShadowOrigins(const RayTrees& trees, const double* o, const double* d, bool toTarget,
+                                    const int32_t* exclude, const double* pError, int64_t begin, int64_t end,
+                                    double* starts) {
+  int64_t index[kPacket];
+  const uint32_t faceCount = static_cast<uint32_t>(trees.faceCount);
+  for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
+    const int n = PacketIndices(nullptr, i0, end, index);
+    for (int g = 0; g < n; g += 4) {
+      v4d px, py, pz, vx, vy, vz;
+      Gather3(o, index + g, px, py, pz);
+      Gather3(d, index + g, vx, vy, vz);
+      int32_t exA[4], exB[4], normalOf[4];
+      const int lanes = StartFaces4<kCols>(exclude, index + g, faceCount, exA, exB, normalOf);
+      if (toTarget) ShadowStarts4(trees, pError, index + g, lanes, normalOf, px, py, pz, vx - px, vy - py, vz - pz);
+      else ShadowStarts4(trees, pError, index + g, lanes, normalOf, px, py, pz, vx, vy, vz);
+      for (int k = 0; k < 4 && g + k < n; ++k) {
+        starts[3 * (i0 + g + k)] = px[k];
+        starts[3 * (i0 + g + k) + 1] = py[k];
+        starts[3 * (i0 + g + k) + 2] = pz[k];
+      }
+    }
+  }
+}
+
+APPEL_RAY_TARGET void ShadowOriginsRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,
+                                         const int32_t* exclude, int excludeCols, const double* pError, int64_t begin,
+                                         int64_t end, double* starts) {
+  if (excludeCols >= 2) ShadowOrigins<2>(trees, o, d, toTarget, exclude, pError, begin, end, starts);
+  else if (excludeCols == 1) ShadowOrigins<1>(trees, o, d, toTarget, exclude, pError, begin, end, starts);
+  else ShadowOrigins<0>(trees, o, d, toTarget, exclude, pError, begin, end, starts);
+}
+
+/// The per-ray setup of the batches for rays [0, n), as ShearedRays (tests compare them with Set).
+APPEL_RAY_TARGET void ShearRaysRange(const double* o, const double* d, size_t n, ShearedRay* out) {
+  int64_t index[kPacket];
+  PacketRays P;
+  for (size_t i0 = 0; i0 < n; i0 += kPacket) {
+    const int m = PacketIndices(nullptr, static_cast<int64_t>(i0), static_cast<int64_t>(n), index);
+    for (int g = 0; g < m; g += 4) {
+      v4d ox, oy, oz, dx, dy, dz;
+      Gather3(o, index + g, ox, oy, oz);
+      Gather3(d, index + g, dx, dy, dz);
+      SetRays4(P, g, ox, oy, oz, dx, dy, dz);
+    }
+    for (int r = 0; r < m; ++r) out[i0 + r] = Lane(P, r);
+  }
 }
 
 APPEL_RAY_TARGET int64_t OccludedRange(const RayTrees& trees, const double* o, const double* d, bool toTarget,

@@ -121,6 +121,11 @@ Vector3 HitPointError(const TriangleRecord& tri, double b0, double b1, double b2
 /// side of w, rounded away (pbrt-v4 OffsetRayOrigin). Never a fixed epsilon.
 Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n, const Vector3& w);
 
+/// The per-ray setup the batches compute, four rays per vector operation (the same values as
+/// ShearedRay::Set, which tests check): rays [0, n) from n x 3 origins and directions, with the
+/// kernels of `isa` (SSE2 when the CPU lacks AVX2).
+void ShearRays(const double* origins, const double* directions, size_t n, RayIsa isa, ShearedRay* out);
+
 /// A visiting order for a batch given in picture order (rows of a roster, one after the other): 4 x 4
 /// tiles of neighbouring rows and columns, so a packet of 16 is a compact beam. Empty when the batch
 /// does not come in rows of (nearly) equal length; then it is traced in the order given.
@@ -156,6 +161,10 @@ class RayScene {
                      const double* pError, size_t n, int threads, uint8_t* out) const;
   void CountHitsBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
                       int32_t* out) const;
+  /// The origins OccludedBatch traces from (arguments as there): each moved off its start face by
+  /// OffsetRayOrigin's rule, four at a time as the batch computes them (n x 3 into starts).
+  void ShadowRayOrigins(const double* o, const double* d, bool toTarget, const int32_t* exclude, int excludeCols,
+                        const double* pError, size_t n, double* starts) const;
 
   /// Query path (answers are bit-identical on every path; tests compare them).
   void SetTraversal(RayTraversal t) { traversal_ = t; }
