@@ -22,6 +22,9 @@ std::vector<RayIsa> Isas() {
 }
 
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+/// Equal bits, or both NaN: which operand's NaN a product passes on (its sign) is not fixed by IEEE 754,
+/// and the compiler may commute a product (a NaN origin stays a NaN origin either way).
+bool SameValue(double a, double b) { return SameBits(a, b) || (std::isnan(a) && std::isnan(b)); }
 
 /// Values where the setup's compare masks and blends could part from the scalar branches: ties of
 /// the largest component, signed zeros, infinities, NaN, subnormals, the largest finite values.
@@ -117,7 +120,7 @@ TEST(RayCastLanes, ShadowRayOriginsEqualOffsetRayOriginBitForBit) {
               ++moved;
             }
             for (int k = 0; k < 3; ++k) {
-              ASSERT_TRUE(SameBits(got[3 * i + k], want[k])) << i << " " << k;
+              ASSERT_TRUE(SameValue(got[3 * i + k], want[k])) << i << " " << k << ": " << got[3 * i + k] << " " << want[k];
               fromZero += std::fabs(want[k]) == 5e-324;  // stepped off an exact zero
             }
             ++checked;
