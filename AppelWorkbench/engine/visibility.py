@@ -181,30 +181,49 @@ def covered_once(segs, tol, rank=None):
 
 
 def _supporting_lines(segs, d, L, tol):
-    """A label per segment, equal for segments on one line: the direction angle on the half circle
-    [0, pi) (a segment and its reverse share one) within 1e-9, then the offset along the normal within
-    tol. Both are clustered at gaps between sorted neighbours, so no rounding boundary splits a line;
-    angles just below pi join those just above 0."""
+    """A label per segment, equal for segments on one line (both ends of each within tol of the line
+    of the longest). Directions on the half circle [0, pi) (a segment and its reverse share one) go
+    together where the shorter of two sorted neighbours, laid along the other, stays within tol (angle
+    gap <= 2 tol / its length, between 1e-9 and 1e-6), then offsets along the normal within tol. Both
+    are clustered at gaps between sorted neighbours, so no rounding boundary splits a line; angles
+    just below pi join those just above 0. A member off its line's longest segment by more than tol
+    gets a label of its own."""
+    n_seg = len(segs)
     ang = np.where(L > 0, np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi), 0.0)
     by_ang = np.argsort(ang, kind="stable")
-    a = ang[by_ang]
-    group = np.empty(len(ang), np.int64)
-    group[by_ang] = np.concatenate([[0], np.cumsum(np.diff(a) > 1e-9)])
-    if group.max() > 0 and a[0] + np.pi - a[-1] <= 1e-9:
+    a, La = ang[by_ang], L[by_ang]
+    atol = lambda l0, l1: np.clip(2 * tol / np.maximum(np.minimum(l0, l1), 1e-300), 1e-9, 1e-6)  # noqa: E731
+    group = np.empty(n_seg, np.int64)
+    group[by_ang] = np.concatenate([[0], np.cumsum(np.diff(a) > atol(La[:-1], La[1:]))])
+    if group.max() > 0 and a[0] + np.pi - a[-1] <= atol(La[0], La[-1]):
         group[group == group.max()] = 0
-    # One reference normal per direction group: its first member's (antiparallel members agree).
-    first = np.full(group.max() + 1, -1)
-    for i in by_ang[::-1]:
-        first[group[i]] = i
-    ref = first[group]
-    u = d[ref] / np.where(L[ref] > 0, L[ref], 1.0)[:, None]
-    u[L[ref] == 0] = (1.0, 0.0)
-    c = -u[:, 1] * segs[:, 0] + u[:, 0] * segs[:, 1]
+    # One reference direction per direction group: its longest member's (antiparallel members agree).
+    u = d[_longest(group, L)] / np.maximum(L[_longest(group, L)], 1e-300)[:, None]
+    u[L[_longest(group, L)] == 0] = (1.0, 0.0)
+    mid = 0.5 * (segs[:, :2] + segs[:, 2:])
+    c = -u[:, 1] * mid[:, 0] + u[:, 0] * mid[:, 1]
     by_c = np.lexsort((c, group))
     new = np.concatenate([[0], (np.diff(group[by_c]) != 0) | (np.diff(c[by_c]) > tol)])
-    line = np.empty(len(c), np.int64)
+    line = np.empty(n_seg, np.int64)
     line[by_c] = np.cumsum(new)
+    # Check every member against its line's longest segment; a stray one stands alone.
+    ref = _longest(line, L)
+    p0, ur = segs[ref, :2], d[ref] / np.maximum(L[ref], 1e-300)[:, None]
+    off = np.maximum(np.abs((segs[:, 0] - p0[:, 0]) * ur[:, 1] - (segs[:, 1] - p0[:, 1]) * ur[:, 0]),
+                     np.abs((segs[:, 2] - p0[:, 0]) * ur[:, 1] - (segs[:, 3] - p0[:, 1]) * ur[:, 0]))
+    stray = (off > tol) & (L[ref] > 0)
+    line[stray] = line.max() + 1 + np.arange(int(stray.sum()))
     return line
+
+
+def _longest(label, L):
+    """(M,) index of the longest segment with the same label as each."""
+    order = np.lexsort((-L, label))
+    first = np.empty(label.max() + 1, np.int64)
+    lab = label[order]
+    head = np.concatenate([[True], lab[1:] != lab[:-1]])
+    first[lab[head]] = order[head]
+    return first[label]
 
 
 def _subtract(a, b, covered):

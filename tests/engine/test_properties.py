@@ -47,7 +47,8 @@ KNOWN = {
     # one was drawn or not as rounding fell; now drawn once, visible, in every pose: visibility.drawn_once)
     # (lines' "QI 0 where the ray count is 1" was the float ray grazing an edge-on face's neighbours along
     # their common outline; the exact count with the tie rule agrees with the core: _exact_qi)
-    ("tiny", "points"): "the visible outline's length changes by 1.4% under a 1e-9 vertex move (lines outline)",
+    # (points' outline changed length under a 1e-9 vertex move: the moved edge of a face seen edge-on
+    # turned by 1e-8 rad and no longer counted as on its neighbour's line; now the ends decide, within tol)
 }
 
 

@@ -143,6 +143,9 @@ def test_collinear_runs_straddling_a_rounding_boundary_are_one_line():
     assert idx.tolist() == [0, 1, 2, 3]
     assert kept[1].tolist() == pytest.approx([1, 0.5 * tol + 1e-12, 2, 0.5 * tol + 1e-12])
     assert kept[3, 1] == pytest.approx(1.0) and kept[3, 3] == 2.0
+    # A short run turned by 4e-9 rad (its far end 0.4 tol off): on the line still; 1.5 tol off: not.
+    kept, idx = visibility.covered_once(np.array([[0, 0, 4, 0], [1, 0, 1.1, 0.4 * tol], [1, 0, 1.1, 1.5 * tol]]), tol)
+    assert idx.tolist() == [0, 2]
     # Ranked: the visible (rank 0) middle stays whole, the hidden one around it keeps its two ends.
     kept, idx = visibility.covered_once(np.array([[0, 0, 3, 0], [1, 0, 2, 0]]), tol, rank=np.array([1, 0]))
     assert idx.tolist() == [0, 0, 1] and kept[:, [0, 2]].tolist() == [[0, 1], [2, 3], [1, 2]]
