@@ -104,12 +104,14 @@ def classify(scene, camera, lights, uv):
     return face, t, lit_state(scene, camera, lights, face, p)
 
 
-def stable_sites(scene, camera, lights, uv, radius, n_ring=8):
+def stable_sites(scene, camera, lights, uv, radius, n_ring=8, grazing_ok=False):
     """(S,) bool: the oracle's answer (hit depth class and lit state) is the same at uv and on a ring
-    of n_ring points at `radius` around it, i.e. the site is away from face and shadow boundaries."""
+    of n_ring points at `radius` around it, i.e. the site is away from face and shadow boundaries.
+    A site whose face has the eye or a light in its plane is not stable unless grazing_ok (a corpus
+    case that puts the light in the plane on purpose expects the documented tie rule there)."""
     uv = np.asarray(uv, float).reshape(-1, 2)
     face, t, lit = classify(scene, camera, lights, uv)
-    ok = ~grazing(scene, camera, lights, uv, face)
+    ok = np.ones(len(face), bool) if grazing_ok else ~grazing(scene, camera, lights, uv, face)
     for k in range(n_ring):
         a = 2 * np.pi * (k + 0.5) / n_ring
         f2, t2, lit2 = classify(scene, camera, lights, uv + radius * np.array([np.cos(a), np.sin(a)]))

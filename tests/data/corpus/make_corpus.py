@@ -19,6 +19,7 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "tests", "engine"))
 
 from AppelWorkbench.engine.drawing import fit_transform  # noqa: E402
+from AppelWorkbench.output.atomic import atomic_write  # noqa: E402
 from AppelWorkbench.engine.primitives import box_polygons, combine, quad_polygons  # noqa: E402
 from AppelWorkbench.engine.render import RenderSettings, picture_range  # noqa: E402
 from AppelWorkbench.engine.scene import KIND_SHEET, KIND_SOLID, Camera, Light, Scene, SceneObject  # noqa: E402
@@ -632,7 +633,9 @@ def check_expectations(c):
         assert int(face[0]) in sp["faces"] or sp["exact_site"], (c["name"], sp, face)
         if sp["lit"] is not None and not sp["exact_site"]:
             assert lit[0].tolist() == sp["lit"], (c["name"], sp, lit)
-            assert ray_oracle.stable_sites(scene, camera, lights, uv, 1.5 * s)[0], (c["name"], "not interior", sp)
+            # Away from face and shadow boundaries; a light in the face's plane is the case's point.
+            assert ray_oracle.stable_sites(scene, camera, lights, uv, 1.5 * s, grazing_ok=True)[0], \
+                (c["name"], "not interior", sp)
     for q in c["expect"].get("qi", []):
         if not q.get("oracle", True):
             continue
@@ -660,16 +663,19 @@ def to_json(c):
 
 
 def main():
-    for old in os.listdir(HERE):
-        if old.endswith(".json"):
-            os.remove(os.path.join(HERE, old))
+    """Build and check every case first, then write them (each file atomically) and remove only the
+    files of cases that no longer exist: a failing check leaves the corpus as it was."""
+    texts = {}
     for fn in CASES:
         c = fn()
         c["settings"] = {"spacing_mm": SPACING_MM, **c["settings"]}
         check_expectations(c)
-        with open(os.path.join(HERE, c["name"] + ".json"), "w", encoding="utf-8") as fh:
-            json.dump(to_json(c), fh, indent=None, separators=(",", ":"), allow_nan=True)
-            fh.write("\n")
+        texts[c["name"] + ".json"] = json.dumps(to_json(c), indent=None, separators=(",", ":"), allow_nan=True) + "\n"
+    for name, text in texts.items():
+        atomic_write(os.path.join(HERE, name), text)
+    for old in os.listdir(HERE):
+        if old.endswith(".json") and old not in texts:
+            os.remove(os.path.join(HERE, old))
     print(f"corpus: {len(CASES)} cases written to {HERE}")
 
 
