@@ -230,6 +230,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
       }
     triEdge_.assign(nt, {-1, -1, -1});
     edgeKey_.clear(); edgeTriStart_.clear(); edgeTri_.clear();
+    edgeKey_.reserve(items.size()); edgeTriStart_.reserve(items.size() + 1);
     edgeTri_.reserve(items.size());
     vertEdgeStart_.assign(nv + 1, 0);
     for (size_t v = 0; v < nv; ++v) {
@@ -251,6 +252,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   }
   // Contour lines (Appel 1967): edges where the hiding triangles on the two sides differ in number.
   contours_.clear(); contourTri_.clear(); contourSide_.clear();
+  contourTri_.reserve(edgeTri_.size()); contourSide_.reserve(edgeTri_.size());
   edgeContour_.assign(edgeKey_.size(), 0);
   std::vector<Box2> cbox;
   for (size_t e = 0; e < edgeKey_.size(); ++e) {
