@@ -723,13 +723,12 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   events.clear();
   // Contour lines the line passes behind (Appel 1967), near triangles left to the clip below.
   Box2 q; q.Add(a.x, a.y); q.Add(b.x, b.y);
+  const double lineZMin = std::min(a.z, b.z), lineZAbs = std::fabs(a.z) + std::fabs(b.z);
   auto crossing = [&](int32_t u, int32_t w, const int32_t* tris, uint32_t n, const int8_t* sides) {
     const Point3 &c0 = sv_[u], &c1 = sv_[w];
     // Nowhere nearer than the line by the tolerance (the interpolated depths below stay within their
     // ends' range up to rounding): the depth test further down would reject it.
-    if (std::max(c0.z, c1.z) - std::min(a.z, b.z) <
-        depthTol_ - 4e-16 * (std::fabs(c0.z) + std::fabs(c1.z) + std::fabs(a.z) + std::fabs(b.z)))
-      return;
+    if (std::max(c0.z, c1.z) - lineZMin < depthTol_ - 4e-16 * (std::fabs(c0.z) + std::fabs(c1.z) + lineZAbs)) return;
     const int oa = OrientDisplacedPoint(c0, c1, a.x, a.y), ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
     if (oa == ob) return;
     if (OrientDisplacedLine(a, b, c0) == OrientDisplacedLine(a, b, c1)) return;
@@ -765,9 +764,11 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   // one's count changes there although the edge's hiding triangles cancel.
   nearEdges_.clear();
   for (int32_t t : near_) {
+    const std::array<int32_t, 3>& tv = tri_[t];
+    const bool end[3] = {tv[0] == va || tv[0] == vb, tv[1] == va || tv[1] == vb, tv[2] == va || tv[2] == vb};
     for (int j = 0; j < 3; ++j) {
-      const int32_t u = std::min(tri_[t][j], tri_[t][(j + 1) % 3]), w = std::max(tri_[t][j], tri_[t][(j + 1) % 3]);
-      if (u == va || u == vb || w == va || w == vb) continue;
+      if (end[j] || end[(j + 1) % 3]) continue;  // an edge at the line's end meets it only there
+      const int32_t u = std::min(tv[j], tv[(j + 1) % 3]), w = std::max(tv[j], tv[(j + 1) % 3]);
       const int64_t e = triEdge_[t][j];
       if (e < 0 || edgeContour_[e]) continue;
       bool far = false;  // only an edge with a far hiding triangle on it can change the count
