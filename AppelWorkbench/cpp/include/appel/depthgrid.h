@@ -151,7 +151,7 @@ class DepthGrid {
     }
     const int j0 = g_.Row(by0 - pad), j1 = g_.Row(by1 + pad);
     for (int j = j0; j <= j1; ++j) {
-      const double ylo = std::max(by0, g_.bounds.y0 + j / g_.sy) - pad, yhi = std::min(by1, g_.bounds.y0 + (j + 1) / g_.sy) + pad;
+      const double ylo = std::max(by0, g_.bounds.y0 + j * g_.wy) - pad, yhi = std::min(by1, g_.bounds.y0 + (j + 1) * g_.wy) + pad;
       double xlo = bx0, xhi = bx1;
       if (j0 != j1) {
         // The triangle's x-range within the band [ylo, yhi]: over each edge's part inside the band.
@@ -174,7 +174,7 @@ class DepthGrid {
         if (withDepth) {
           zlo = zt0; zhi = zt1;
           if (usePlane) {
-            const double cx0 = std::max(xlo, g_.bounds.x0 + i / g_.sx), cx1 = std::min(xhi, g_.bounds.x0 + (i + 1) / g_.sx);
+            const double cx0 = std::max(xlo, g_.bounds.x0 + i * g_.wx), cx1 = std::min(xhi, g_.bounds.x0 + (i + 1) * g_.wx);
             const double ax0 = al * cx0, ax1 = al * cx1, by0v = be * ylo, by1v = be * yhi;
             zlo = std::max(zlo, ga + std::min(ax0, ax1) + std::min(by0v, by1v));
             zhi = std::min(zhi, ga + std::max(ax0, ax1) + std::max(by0v, by1v));

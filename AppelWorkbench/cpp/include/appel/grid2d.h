@@ -23,6 +23,7 @@ struct GridFrame {
   Box2 bounds;
   int nx = 1, ny = 1;
   double sx = 1, sy = 1;  // cells per unit along x and y
+  double wx = 1, wy = 1;  // cell width and height (1 / sx, 1 / sy): cell bounds by multiplication
 
   /// Cells over `b` (non-empty) for about n / perCell cells, at most 4096 a side.
   void Fit(const Box2& b, size_t n, double perCell) {
@@ -34,9 +35,10 @@ struct GridFrame {
     nx = std::max(1, std::min(4096, static_cast<int>(std::ceil(w / cs))));
     ny = std::max(1, std::min(4096, static_cast<int>(std::ceil(h / cs))));
     sx = nx / w; sy = ny / h;
+    wx = 1 / sx; wy = 1 / sy;
   }
   /// One cell over `b` (an empty grid).
-  void Single(const Box2& b) { bounds = b; nx = ny = 1; sx = sy = 1; }
+  void Single(const Box2& b) { bounds = b; nx = ny = 1; sx = sy = 1; wx = wy = 1; }
   size_t Cells() const { return static_cast<size_t>(nx) * ny; }
   size_t Cell(int col, int row) const { return static_cast<size_t>(row) * nx + col; }
   int Col(double x) const { return CellOf((x - bounds.x0) * sx, nx); }
@@ -60,7 +62,8 @@ struct GridFrame {
     const double au = byX ? ax : ay, bu = byX ? bx : by, av = byX ? ay : ax, bv = byX ? by : bx;
     const double du = bu - au, dv = bv - av;
     const double u0 = std::min(au, bu) - pad, u1 = std::max(au, bu) + pad;
-    const double origU = byX ? bounds.x0 : bounds.y0, scaleU = byX ? sx : sy;
+    const double origU = byX ? bounds.x0 : bounds.y0, scaleU = byX ? sx : sy, widthU = byX ? wx : wy;
+    const double invDu = du != 0 ? 1 / du : 0;  // the slab ends' parameters by multiplication (a filter: the pad covers its rounding)
     const int nU = byX ? nx : ny;
     if (u1 < origU || u0 > (byX ? bounds.x1 : bounds.y1)) return;
     const int c0 = CellOf((u0 - origU) * scaleU, nU), c1 = CellOf((u1 - origU) * scaleU, nU);
@@ -68,8 +71,8 @@ struct GridFrame {
       // The part of the segment inside this slab (the first and last slabs reach to the ends).
       double s0 = 0, s1 = 1;
       if (du != 0) {
-        const double lo = c == c0 ? u0 : origU + c / scaleU, hi = c == c1 ? u1 : origU + (c + 1) / scaleU;
-        double r0 = (lo - au) / du, r1 = (hi - au) / du;
+        const double lo = c == c0 ? u0 : origU + c * widthU, hi = c == c1 ? u1 : origU + (c + 1) * widthU;
+        double r0 = (lo - au) * invDu, r1 = (hi - au) * invDu;
         if (r0 > r1) std::swap(r0, r1);
         s0 = std::max(0.0, r0); s1 = std::min(1.0, r1);
         if (s0 > s1) continue;
