@@ -347,7 +347,11 @@ APPEL_RAY_INLINE void TraverseWide(const WideNode* nodes, const TriangleRecord* 
   const size_t ny = (ray.negY ? hiOff : loOff) + axisBytes, fy = (ray.negY ? loOff : hiOff) + axisBytes;
   const size_t nz = (ray.negZ ? hiOff : loOff) + 2 * axisBytes, fz = (ray.negZ ? loOff : hiOff) + 2 * axisBytes;
   struct Entry { ChildRef ref; double tNear; };
-  Entry stack[3 * kMaxStack + 4];  // at most 3 waiting children per level
+  Entry stack[kOrdered ? 3 * kMaxStack + 4 : 1];  // at most 3 waiting children per level
+  // Any order (the visitors leave tMax as it is, so no waiting child is ever culled): a node's
+  // waiting children are one entry, the node and a mask of them, taken lowest first.
+  struct Waiting { int32_t node, mask; };
+  Waiting waiting[kOrdered ? 1 : kMaxStack + 1];
   int sp = 0;
   ChildRef cur = {0, 0};
   for (;;) {
@@ -373,16 +377,13 @@ APPEL_RAY_INLINE void TraverseWide(const WideNode* nodes, const TriangleRecord* 
       if (mask == 0) goto pop;
       int k = __builtin_ctz(mask);
       mask &= mask - 1;
-      if (mask == 0) { cur = ref[k]; continue; }
       if (!kOrdered) {
+        waiting[sp] = {cur.child, mask};
+        sp += mask != 0;
         cur = ref[k];
-        do {
-          k = __builtin_ctz(mask);
-          mask &= mask - 1;
-          stack[sp++] = {ref[k], tn[k]};
-        } while (mask);
         continue;
       }
+      if (mask == 0) { cur = ref[k]; continue; }
       // Two to four children hit: the farther ones wait on the stack, farthest deepest.
       Entry e[4];
       int m = 0;
@@ -403,6 +404,15 @@ APPEL_RAY_INLINE void TraverseWide(const WideNode* nodes, const TriangleRecord* 
     for (int32_t q = cur.child; q < cur.child + cur.count; ++q)
       if (visit(ray, tris[q], tMax)) return;
   pop:
+    if (!kOrdered) {
+      if (sp == 0) return;
+      Waiting& w = waiting[sp - 1];
+      const int k = __builtin_ctz(w.mask);
+      w.mask &= w.mask - 1;
+      sp -= w.mask == 0;
+      cur = nodes[w.node].ref[k];
+      continue;
+    }
     for (;;) {
       if (sp == 0) return;
       const Entry e = stack[--sp];
@@ -723,7 +733,11 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
     fH[a] = Splat(P.ifhi[a]);
   }
   struct Entry { ChildRef ref; double tNear; int32_t node, slot; };
-  Entry stack[3 * kMaxStack + 4];
+  Entry stack[kOrdered ? 3 * kMaxStack + 4 : 1];
+  // Any order: a node's hit children that wait are one entry, the node and a mask of them, taken
+  // lowest first (no branch on how many were hit, none on the depth of the waiting ones).
+  struct Waiting { int32_t node, mask; };
+  Waiting waiting[kOrdered ? 1 : kMaxStack + 1];
   int sp = 0;
   Entry cur = {{0, 0}, 0, -1, -1};
   for (;;) {
@@ -751,13 +765,12 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
       const v4d tf = Min4(Min4(Min4(txf, Splat(tFar)), tyf), tzf);
       int mask = LessEqualMask(tn, tf);
       if (mask == 0) goto pop;
-      if (!kOrdered) {  // any order: the first hit child next, the others wait
-        int k = __builtin_ctz(mask);
-        cur = {ref[k], tn[k], cur.ref.child, k};
-        for (mask &= mask - 1; mask; mask &= mask - 1) {
-          k = __builtin_ctz(mask);
-          stack[sp++] = {ref[k], tn[k], cur.node, k};
-        }
+      if (!kOrdered) {  // any order: the lowest hit child next, the others wait
+        const int32_t node = cur.ref.child;
+        const int k = __builtin_ctz(mask), rest = mask & (mask - 1);
+        waiting[sp] = {node, rest};
+        sp += rest != 0;
+        cur = {ref[k], tn[k], node, k};
         continue;
       }
       Entry e[4];
@@ -817,6 +830,16 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
       if (tFar < 0) return;
     }
   pop:
+    if (!kOrdered) {
+      // (tFar only falls when rays end, which the leaves above already saw: no cull by tNear here.)
+      if (sp == 0) return;
+      Waiting& w = waiting[sp - 1];
+      const int k = __builtin_ctz(w.mask);
+      w.mask &= w.mask - 1;
+      sp -= w.mask == 0;
+      cur = {nodes[w.node].ref[k], 0, w.node, k};
+      continue;
+    }
     for (;;) {
       if (sp == 0) return;
       cur = stack[--sp];
