@@ -1014,6 +1014,21 @@ APPEL_RAY_INLINE void ShadowStarts4(const RayTrees& trees, const double* pError,
   pz = own ? sz : pz;
 }
 
+/// Shadow rays idx[0..3] read and moved off their start faces: p the moved origins, v as given (the
+/// direction, or the target when toTarget: the offset then goes toward target - p before the move),
+/// exA / exB the excluded face ids (StartFaces4, ShadowStarts4). kCols: excluded face ids per ray.
+template <int kCols>
+APPEL_RAY_INLINE void ShadowLanes4(const RayTrees& trees, const double* o, const double* d, bool toTarget,
+                                   const int32_t* exclude, const double* pError, const int64_t* idx, v4d& px,
+                                   v4d& py, v4d& pz, v4d& vx, v4d& vy, v4d& vz, int32_t* exA, int32_t* exB) {
+  Gather3(o, idx, px, py, pz);
+  Gather3(d, idx, vx, vy, vz);
+  int32_t normalOf[4];
+  const int lanes = StartFaces4<kCols>(exclude, idx, static_cast<uint32_t>(trees.faceCount), exA, exB, normalOf);
+  if (toTarget) ShadowStarts4(trees, pError, idx, lanes, normalOf, px, py, pz, vx - px, vy - py, vz - pz);
+  else ShadowStarts4(trees, pError, idx, lanes, normalOf, px, py, pz, vx, vy, vz);
+}
+
 /// Shadow rays: each origin moved off its start face, then the rays set up four at a time and traced
 /// as OccludedBatch describes. kCols: excluded face ids per ray (0, 1 or 2).
 template <int kCols>
@@ -1025,23 +1040,15 @@ APPEL_RAY_INLINE int64_t OccludedRays(const RayTrees& trees, const double* o, co
   AnyHitVisit visit[kPacket];
   PacketRays P;
   const v4d unit = Splat(1.0), noLimit = Splat(kInf);
-  const uint32_t faceCount = static_cast<uint32_t>(trees.faceCount);
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
     const int n = PacketIndices(order, i0, end, index);
     for (int g = 0; g < n; g += 4) {
       v4d px, py, pz, vx, vy, vz;
-      Gather3(o, index + g, px, py, pz);
-      Gather3(d, index + g, vx, vy, vz);
-      int32_t exA[4], exB[4], normalOf[4];
-      const int lanes = StartFaces4<kCols>(exclude, index + g, faceCount, exA, exB, normalOf);
+      int32_t exA[4], exB[4];
+      ShadowLanes4<kCols>(trees, o, d, toTarget, exclude, pError, index + g, px, py, pz, vx, vy, vz, exA, exB);
       for (int k = 0; k < 4; ++k) visit[g + k].Reset(exA[k], exB[k]);
-      if (toTarget) {
-        ShadowStarts4(trees, pError, index + g, lanes, normalOf, px, py, pz, vx - px, vy - py, vz - pz);
-        SetRays4(P, g, px, py, pz, vx - px, vy - py, vz - pz);
-      } else {
-        ShadowStarts4(trees, pError, index + g, lanes, normalOf, px, py, pz, vx, vy, vz);
-        SetRays4(P, g, px, py, pz, vx, vy, vz);
-      }
+      if (toTarget) SetRays4(P, g, px, py, pz, vx - px, vy - py, vz - pz);
+      else SetRays4(P, g, px, py, pz, vx, vy, vz);
       Store4(P.tMax + g, toTarget ? unit : noLimit);
     }
     packets += TraceRays<false>(trees, P, n, visit);
@@ -1056,17 +1063,12 @@ APPEL_RAY_INLINE void ShadowOrigins(const RayTrees& trees, const double* o, cons
                                     const int32_t* exclude, const double* pError, int64_t begin, int64_t end,
                                     double* starts) {
   int64_t index[kPacket];
-  const uint32_t faceCount = static_cast<uint32_t>(trees.faceCount);
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
     const int n = PacketIndices(nullptr, i0, end, index);
     for (int g = 0; g < n; g += 4) {
       v4d px, py, pz, vx, vy, vz;
-      Gather3(o, index + g, px, py, pz);
-      Gather3(d, index + g, vx, vy, vz);
-      int32_t exA[4], exB[4], normalOf[4];
-      const int lanes = StartFaces4<kCols>(exclude, index + g, faceCount, exA, exB, normalOf);
-      if (toTarget) ShadowStarts4(trees, pError, index + g, lanes, normalOf, px, py, pz, vx - px, vy - py, vz - pz);
-      else ShadowStarts4(trees, pError, index + g, lanes, normalOf, px, py, pz, vx, vy, vz);
+      int32_t exA[4], exB[4];
+      ShadowLanes4<kCols>(trees, o, d, toTarget, exclude, pError, index + g, px, py, pz, vx, vy, vz, exA, exB);
       for (int k = 0; k < 4 && g + k < n; ++k) {
         starts[3 * (i0 + g + k)] = px[k];
         starts[3 * (i0 + g + k) + 1] = py[k];
