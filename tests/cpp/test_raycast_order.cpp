@@ -103,6 +103,33 @@ TEST(RayTileOrder, RosterFollowedByScatteredRaysTilesTheRosterOnly) {
   EXPECT_LT(*std::max_element(order.begin(), order.begin() + roster - 32), static_cast<int32_t>(roster));
 }
 
+TEST(RayTileOrder, BandsWrittenInPiecesGiveTheSameOrder) {
+  // The batches write the order's bands on several threads: any split into runs of bands, in any
+  // order, must give TileOrder's order (staggered rows, a cut last band, scattered rays after them).
+  std::vector<double> o, d;
+  Roster(63, 37, 0.866, true, o, d);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int i = 0; i < 50; ++i) {
+    o.insert(o.end(), {U(rng), U(rng), U(rng)});
+    d.insert(d.end(), {U(rng), U(rng), U(rng)});
+  }
+  const size_t n = o.size() / 3;
+  const std::vector<int32_t> whole = TileOrder(o.data(), d.data(), n);
+  ASSERT_TRUE(IsPermutation(whole, n));
+  const TilePlan plan = PlanTiles(o.data(), d.data(), n);
+  ASSERT_TRUE(plan.Tiled());
+  ASSERT_EQ(plan.Bands(), 10u);  // 37 rows in bands of 4: the last band has one row
+  for (size_t step : {1, 3, 4, 10}) {
+    std::vector<int32_t> pieces(n, -1);
+    std::vector<size_t> firsts;
+    for (size_t b = 0; b < plan.Bands(); b += step) firsts.push_back(b);
+    std::reverse(firsts.begin(), firsts.end());
+    for (size_t b : firsts) WriteTileBands(plan, b, std::min(plan.Bands(), b + step), pieces.data());
+    EXPECT_EQ(pieces, whole) << step;
+  }
+}
+
 TEST(RayTileOrder, TooFewRaysOrRowsKeepTheirOrder) {
   std::vector<double> o, d;
   Roster(64, 3, 1.0, false, o, d);

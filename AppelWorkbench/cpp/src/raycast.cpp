@@ -264,15 +264,17 @@ namespace {
 
 /// Calls run(begin, end) for chunks of [0, count), on up to `threads` threads; returns the sum of
 /// what the calls return.
+/// (chunk and perThread: the chunk size and the least work worth a thread, in the caller's units.)
 template <typename Run>
-int64_t ForChunks(int64_t count, int threads, const Run& run) {
-  const int64_t useful = std::max<int64_t>(1, count / kRaysPerThread);
+int64_t ForChunks(int64_t count, int threads, const Run& run, int64_t chunk = kChunk,
+                  int64_t perThread = kRaysPerThread) {
+  const int64_t useful = std::max<int64_t>(1, count / perThread);
   const int n = static_cast<int>(std::min<int64_t>(std::max(1, threads), useful));
   std::atomic<int64_t> next{0};
   auto work = [&]() {
     int64_t sum = 0;
-    for (int64_t c; (c = next.fetch_add(kChunk, std::memory_order_relaxed)) < count;)
-      sum += run(c, std::min(count, c + kChunk));
+    for (int64_t c; (c = next.fetch_add(chunk, std::memory_order_relaxed)) < count;)
+      sum += run(c, std::min(count, c + chunk));
     return sum;
   };
   if (n == 1) return work();
@@ -287,6 +289,32 @@ int64_t ForChunks(int64_t count, int threads, const Run& run) {
   return total;
 }
 
+/// A batch's tile order (TileOrder), its bands written by up to `threads` threads (a 1M-ray batch's
+/// 4 MB order was 4-5 ms of serial work before the threads started); null when not in rows.
+class BatchOrder {
+ public:
+  BatchOrder(const double* o, const double* d, size_t n, int threads) {
+    const TilePlan plan = PlanTiles(o, d, n);
+    if (!plan.Tiled()) return;
+    order_ = static_cast<int32_t*>(AllocateRayOutput(n * sizeof(int32_t)));
+    if (!order_) return;  // out of memory: the given order (the same answers)
+    const int64_t bands = static_cast<int64_t>(plan.Bands());
+    const int64_t bandRays = static_cast<int64_t>(plan.start[std::min(plan.Rows(), plan.tileRows)]);
+    const int64_t perThread = std::max<int64_t>(1, kRaysPerThread / std::max<int64_t>(1, bandRays));
+    ForChunks(bands, threads, [&](int64_t b, int64_t e) {
+      WriteTileBands(plan, static_cast<size_t>(b), static_cast<size_t>(e), order_);
+      return int64_t{0};
+    }, 4, perThread);
+  }
+  ~BatchOrder() { FreeRayOutput(order_); }
+  BatchOrder(const BatchOrder&) = delete;
+  BatchOrder& operator=(const BatchOrder&) = delete;
+  const int32_t* data() const { return order_; }
+
+ private:
+  int32_t* order_ = nullptr;
+};
+
 }  // namespace
 
 void RayScene::IntersectBatch(const double* o, const double* d, const double* tMax, size_t n, int threads,
@@ -294,8 +322,8 @@ void RayScene::IntersectBatch(const double* o, const double* d, const double* tM
   const RayTrees trees = Trees();
   auto* range = isa_ == RayIsa::Avx2 ? &avx2::IntersectRange : &sse2::IntersectRange;
   // Packets: rays given in rows (a roster's eye rays) are traced in 4 x 4 tiles.
-  const std::vector<int32_t> order = trees.packets ? TileOrder(o, d, n) : std::vector<int32_t>();
-  const int32_t* ord = order.empty() ? nullptr : order.data();
+  const BatchOrder order(trees.packets ? o : nullptr, d, trees.packets ? n : 0, threads);
+  const int32_t* ord = order.data();
   lastPackets_ = ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
     return range(trees, o, d, tMax, ord, b, e, face, tri, t, point, pError);
   });
@@ -305,8 +333,9 @@ void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, co
                              int excludeCols, const double* pError, size_t n, int threads, uint8_t* out) const {
   const RayTrees trees = Trees();
   auto* range = isa_ == RayIsa::Avx2 ? &avx2::OccludedRange : &sse2::OccludedRange;
-  const std::vector<int32_t> order = trees.packets && !toTarget ? TileOrder(o, d, n) : std::vector<int32_t>();
-  const int32_t* ord = order.empty() ? nullptr : order.data();
+  const bool tiles = trees.packets && !toTarget;
+  const BatchOrder order(tiles ? o : nullptr, d, tiles ? n : 0, threads);
+  const int32_t* ord = order.data();
   lastPackets_ = ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
     return range(trees, o, d, toTarget, exclude, excludeCols, pError, ord, b, e, out);
   });

@@ -329,6 +329,21 @@ APPEL_RAY_INLINE int LessMask(v4d a, v4d b) {
 #endif
 }
 
+/// Any-hit traversals (the visitors leave tMax as it is, so no waiting child is ever culled): a
+/// node's hit children that wait are one entry, the node and a mask of them, taken lowest first.
+struct Waiting { int32_t node, mask; };
+struct WaitingChild { int32_t node; int slot; };
+
+/// The lowest waiting child of the top entry (waiting[sp - 1], sp > 0), removed from it; the entry
+/// is popped when it was its last child.
+APPEL_RAY_INLINE WaitingChild TakeWaiting(Waiting* waiting, int& sp) {
+  Waiting& w = waiting[sp - 1];
+  const int k = __builtin_ctz(w.mask);
+  w.mask &= w.mask - 1;
+  sp -= w.mask == 0;
+  return {w.node, k};
+}
+
 /// 4-wide BVH (WideNode: four children's boxes in one 4-wide test). kOrdered: the hit children are
 /// visited nearest first (first-hit queries); otherwise in node order (any-hit and counting queries).
 template <bool kOrdered, typename Visitor>
@@ -348,9 +363,6 @@ APPEL_RAY_INLINE void TraverseWide(const WideNode* nodes, const TriangleRecord* 
   const size_t nz = (ray.negZ ? hiOff : loOff) + 2 * axisBytes, fz = (ray.negZ ? loOff : hiOff) + 2 * axisBytes;
   struct Entry { ChildRef ref; double tNear; };
   Entry stack[kOrdered ? 3 * kMaxStack + 4 : 1];  // at most 3 waiting children per level
-  // Any order (the visitors leave tMax as it is, so no waiting child is ever culled): a node's
-  // waiting children are one entry, the node and a mask of them, taken lowest first.
-  struct Waiting { int32_t node, mask; };
   Waiting waiting[kOrdered ? 1 : kMaxStack + 1];
   int sp = 0;
   ChildRef cur = {0, 0};
@@ -406,11 +418,8 @@ APPEL_RAY_INLINE void TraverseWide(const WideNode* nodes, const TriangleRecord* 
   pop:
     if (!kOrdered) {
       if (sp == 0) return;
-      Waiting& w = waiting[sp - 1];
-      const int k = __builtin_ctz(w.mask);
-      w.mask &= w.mask - 1;
-      sp -= w.mask == 0;
-      cur = nodes[w.node].ref[k];
+      const WaitingChild next = TakeWaiting(waiting, sp);
+      cur = nodes[next.node].ref[next.slot];
       continue;
     }
     for (;;) {
@@ -477,7 +486,11 @@ APPEL_RAY_INLINE int SignMask(v4d a) {
   return _mm_movemask_pd(a0) | (_mm_movemask_pd(a1) << 2);
 #endif
 }
-APPEL_RAY_INLINE int SignMask(v4l m) { return SignMask(reinterpret_cast<v4d&>(m)); }
+APPEL_RAY_INLINE int SignMask(v4l m) {
+  v4d a;
+  std::memcpy(&a, &m, sizeof a);  // the same bits (no type-punned reference)
+  return SignMask(a);
+}
 
 /// The three doubles at a + 3 * idx[k] as lanes k of x, y, z (rays come as n x 3 arrays).
 APPEL_RAY_INLINE void Gather3(const double* a, const int64_t* idx, v4d& x, v4d& y, v4d& z) {
@@ -734,9 +747,8 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
   }
   struct Entry { ChildRef ref; double tNear; int32_t node, slot; };
   Entry stack[kOrdered ? 3 * kMaxStack + 4 : 1];
-  // Any order: a node's hit children that wait are one entry, the node and a mask of them, taken
-  // lowest first (no branch on how many were hit, none on the depth of the waiting ones).
-  struct Waiting { int32_t node, mask; };
+  // Any order: waiting children as (node, mask) entries (no branch on how many were hit, none on the
+  // depth of the waiting ones).
   Waiting waiting[kOrdered ? 1 : kMaxStack + 1];
   int sp = 0;
   Entry cur = {{0, 0}, 0, -1, -1};
@@ -833,11 +845,8 @@ APPEL_RAY_INLINE void TracePacket(const WideNode* nodes, const TriangleRecord* t
     if (!kOrdered) {
       // (tFar only falls when rays end, which the leaves above already saw: no cull by tNear here.)
       if (sp == 0) return;
-      Waiting& w = waiting[sp - 1];
-      const int k = __builtin_ctz(w.mask);
-      w.mask &= w.mask - 1;
-      sp -= w.mask == 0;
-      cur = {nodes[w.node].ref[k], 0, w.node, k};
+      const WaitingChild next = TakeWaiting(waiting, sp);
+      cur = {nodes[next.node].ref[next.slot], 0, next.node, next.slot};
       continue;
     }
     for (;;) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "appel/raycast.h"
@@ -40,22 +41,23 @@ struct Steps {
 
 }  // namespace
 
-std::vector<int32_t> TileOrder(const double* o, const double* d, size_t n) {
-  std::vector<int32_t> order;
-  if (n < 4 * kMinRow || n > static_cast<size_t>(std::numeric_limits<int32_t>::max())) return order;
+TilePlan PlanTiles(const double* o, const double* d, size_t n) {
+  TilePlan plan;
+  plan.n = n;
+  if (n < 4 * kMinRow || n > static_cast<size_t>(std::numeric_limits<int32_t>::max())) return plan;
   const Steps steps{o, d};
   // The first three rows by a scan; their lengths say how long a row may be.
   std::vector<size_t> start{0};
   const size_t scanEnd = std::min(n - 2, kFirstScan);
   for (size_t i = 1; i < scanEnd && start.size() < 4; ++i)
     if (steps.RowEnd(i)) start.push_back(i + 1);
-  if (start.size() < 4) return order;
+  if (start.size() < 4) return plan;
   size_t shortest = n, longest = 0;
   for (size_t r = 0; r + 1 < start.size(); ++r) {
     shortest = std::min(shortest, start[r + 1] - start[r]);
     longest = std::max(longest, start[r + 1] - start[r]);
   }
-  if (shortest < kMinRow || longest - shortest > kRowSpread) return order;
+  if (shortest < kMinRow || longest - shortest > kRowSpread) return plan;
   // The tile's shape from the spacing of rays along a row and between rows (the same L1 measure):
   // square tiles for a square roster; 8 x 2 when rows lie 2-8 times farther apart than columns;
   // beyond that a row's 16 rays are the tighter beam and the order stays.
@@ -67,7 +69,7 @@ std::vector<int32_t> TileOrder(const double* o, const double* d, size_t n) {
   for (int k = 0; k < 3; ++k)
     across += std::fabs(o[3 * (start[2] + c) + k] - o[3 * (start[1] + c) + k]) +
               std::fabs(d[3 * (start[2] + c) + k] - d[3 * (start[1] + c) + k]);
-  if (!(across <= 8 * along)) return order;
+  if (!(across <= 8 * along)) return plan;
   const size_t tileRows = across <= 2 * along ? 4 : 2, tileCols = kPacketRays / tileRows;
   const size_t lo = longest - kRowSpread, hi = shortest + kRowSpread;
   // Later rows: the end is looked for only where a row of such a length would end. Where none is
@@ -83,22 +85,38 @@ std::vector<int32_t> TileOrder(const double* o, const double* d, size_t n) {
     start.push_back(next);
   }
   if (tail == n) start.push_back(n);
-  const size_t rows = start.size() - 1;
-  // Bands of tileRows rows, tileCols columns at a time; rows shorter than the band's longest leave gaps that
-  // the next tile fills (the packet test decides whether such a mixed packet is coherent).
-  order.resize(n);
-  size_t k = 0;
-  for (size_t r0 = 0; r0 < rows; r0 += tileRows) {
-    const size_t r1 = std::min(rows, r0 + tileRows);
+  plan.start = std::move(start);
+  plan.tileRows = tileRows;
+  plan.tileCols = tileCols;
+  return plan;
+}
+
+void WriteTileBands(const TilePlan& plan, size_t band0, size_t band1, int32_t* order) {
+  // Bands of tileRows rows, tileCols columns at a time; rows shorter than the band's longest leave gaps
+  // that the next tile fills (the packet test decides whether such a mixed packet is coherent). A band
+  // holds all rays of its rows, so band b starts at its first row's start.
+  const size_t rows = plan.Rows();
+  const size_t* start = plan.start.data();
+  for (size_t b = band0; b < band1; ++b) {
+    const size_t r0 = b * plan.tileRows, r1 = std::min(rows, r0 + plan.tileRows);
+    size_t k = start[r0];
     size_t width = 0;
     for (size_t r = r0; r < r1; ++r) width = std::max(width, start[r + 1] - start[r]);
-    for (size_t c0 = 0; c0 < width; c0 += tileCols)
+    for (size_t c0 = 0; c0 < width; c0 += plan.tileCols)
       for (size_t r = r0; r < r1; ++r)
-        for (size_t c = c0; c < c0 + tileCols && start[r] + c < start[r + 1]; ++c)
+        for (size_t c = c0; c < c0 + plan.tileCols && start[r] + c < start[r + 1]; ++c)
           order[k++] = static_cast<int32_t>(start[r] + c);
+    if (b + 1 == plan.Bands())  // the rays after the last row keep their order
+      for (size_t i = start[rows]; i < plan.n; ++i) order[k++] = static_cast<int32_t>(i);
   }
-  for (size_t i = start[rows]; i < n; ++i) order[k++] = static_cast<int32_t>(i);
-  if (k != n) order.clear();  // cannot happen: every ray is placed exactly once
+}
+
+std::vector<int32_t> TileOrder(const double* o, const double* d, size_t n) {
+  const TilePlan plan = PlanTiles(o, d, n);
+  std::vector<int32_t> order;
+  if (!plan.Tiled()) return order;
+  order.resize(n);
+  WriteTileBands(plan, 0, plan.Bands(), order.data());
   return order;
 }
 

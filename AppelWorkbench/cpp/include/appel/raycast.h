@@ -131,6 +131,21 @@ void ShearRays(const double* origins, const double* directions, size_t n, RayIsa
 /// does not come in rows of (nearly) equal length; then it is traced in the order given.
 std::vector<int32_t> TileOrder(const double* origins, const double* directions, size_t n);
 
+/// TileOrder in two steps, so that several threads can write the order: the rows and the tile shape
+/// (PlanTiles: serial, a few compares a row), then the order of any run of bands of tileRows rows
+/// (WriteTileBands: band b fills positions start[b * tileRows] .. the next band's first).
+struct TilePlan {
+  std::vector<size_t> start;  // row starts, then the end of the last row; empty: not in rows
+  size_t tileRows = 0, tileCols = 0, n = 0;
+  bool Tiled() const { return !start.empty(); }
+  size_t Rows() const { return start.empty() ? 0 : start.size() - 1; }
+  size_t Bands() const { return tileRows ? (Rows() + tileRows - 1) / tileRows : 0; }
+};
+TilePlan PlanTiles(const double* origins, const double* directions, size_t n);
+/// Bands [band0, band1) of the order into order[0..n) (the last band also writes the rays after the
+/// last row, in their order).
+void WriteTileBands(const TilePlan& plan, size_t band0, size_t band1, int32_t* order);
+
 /// Memory for a batch's output arrays (malloc, or transparent huge pages for large ones; null when out
 /// of memory); release with FreeRayOutput.
 void* AllocateRayOutput(size_t bytes);
