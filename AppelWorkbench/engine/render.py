@@ -30,7 +30,7 @@ METHODS = {
 
 @dataclass(frozen=True)
 class RenderSettings:
-    method: str = "wireframe"
+    method: str = "auto"                # the planner picks (engine/plan.py), as in the CLI and GUI
     spacing_mm: float = 2.0             # symbol spacing on the page
     scale: float | None = None          # page mm per model mm; None fits fit_to_mm
     fit_to_mm: tuple = (277.0, 190.0)   # area to fit when scale is None (A4 landscape less a margin)

@@ -183,9 +183,14 @@ def test_auto_method_picks_an_installed_shading_method_by_the_cost_model():
 
 
 def test_render_computes_applies_and_returns_the_plan():
-    r = render(P.box(), Camera.orthographic((1, -2, 1.5)), [Light(direction=(0.3, -0.5, 1))], RenderSettings())
-    assert r.plan is not None and r.plan.method == "wireframe"
+    """The engine's default method is "auto", as in the CLI and the GUI: the planner's choice is drawn."""
+    cam, lights = Camera.orthographic((1, -2, 1.5)), [Light(direction=(0.3, -0.5, 1))]
+    r = render(P.box(), cam, lights, RenderSettings())
+    assert r.plan is not None and r.plan.method in ("points", "cutting-planes")
+    assert r.settings.method == r.drawing.meta["method"] == r.plan.method
     assert "plan" in r.timings
+    forced = render(P.box(), cam, lights, RenderSettings(method="wireframe"))
+    assert forced.plan.method == forced.settings.method == "wireframe"
 
 
 def test_a_rotated_scene_gets_the_same_plan():
