@@ -41,7 +41,7 @@ class DepthGrid {
     g_.Fit(bounds, n, perCell);
     // One geometric pass into (cell, entry) pairs, then a counting sort by cell.
     std::vector<std::pair<uint32_t, Entry>> raw;
-    raw.reserve(4 * n);
+    raw.reserve(12 * n);  // ~9 cells per triangle on the as1 models: no regrowth
     for (size_t k = 0; k < n; ++k)
       ForTriangleCells(sv, tri[ids[k]], plane[ids[k]], margin, pad, true, [&](size_t c, double zlo, double zhi) {
         raw.push_back({static_cast<uint32_t>(c), Entry{static_cast<uint32_t>(k), Down(zlo), Up(zhi)}});
@@ -52,18 +52,8 @@ class DepthGrid {
     entries_.resize(raw.size());
     std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
     for (const auto& r : raw) entries_[fill[r.first]++] = r.second;
-    // Each cell's entries by increasing zlo, with the cell's widest entry: a depth window [zl, zh]
-    // needs only the entries from the first with zlo >= zl - widest to the last with zlo <= zh.
-    extent_.assign(g_.Cells(), 0.0f);
-    for (size_t c = 0; c < g_.Cells(); ++c) {
-      Entry* e0 = entries_.data() + start_[c];
-      Entry* e1 = entries_.data() + start_[c + 1];
-      if (e1 - e0 < 2) { if (e1 > e0) extent_[c] = e0->zhi - e0->zlo; continue; }
-      std::sort(e0, e1, [](const Entry& x, const Entry& y) { return x.zlo < y.zlo || (x.zlo == y.zlo && x.item < y.item); });
-      float w = 0;
-      for (Entry* e = e0; e < e1; ++e) w = std::max(w, e->zhi - e->zlo);
-      extent_[c] = w;
-    }
+    // Each cell's entries stay in item order (a cell holds ~10; sorting them by depth to stop a scan
+    // early cost more than the scan it saved: the windows of steep triangles overlap).
   }
 
   /// Starts a query: items reported after this are reported once until the next Begin().
@@ -83,15 +73,9 @@ class DepthGrid {
       const double zl = std::min(za, zb) + zBelow, zh = std::max(za, zb) + zAbove;
       const Entry* e0 = entries_.data() + start_[cell];
       const Entry* e1 = entries_.data() + start_[cell + 1];
-      if (e1 - e0 > 8) {
-        // Entries with zlo < zl - widest end before zl (zhi = zlo + extent, extent rounded up below).
-        const double from = zl - static_cast<double>(extent_[cell]) * (1 + 0x1p-20);
-        e0 = std::lower_bound(e0, e1, from, [](const Entry& x, double v) { return static_cast<double>(x.zlo) < v; });
-      }
       for (const Entry* ep = e0; ep < e1; ++ep) {
         const Entry& e = *ep;
-        if (e.zlo > zh) break;  // sorted by zlo: all the rest lie in front of the window
-        if (e.zhi < zl) continue;
+        if (e.zlo > zh || e.zhi < zl) continue;
         if (stamp_[e.item] != epoch_) { stamp_[e.item] = epoch_; f(e.item); }
       }
     });
@@ -189,7 +173,6 @@ class DepthGrid {
   GridFrame g_;
   std::vector<uint32_t> start_, stamp_;
   std::vector<Entry> entries_;
-  std::vector<float> extent_;  // per cell: the largest zhi - zlo of its entries
   uint32_t epoch_ = 0;
 };
 
