@@ -5,7 +5,8 @@ Peers in the same run, same view: TechDraw.projectEx (exact HLRBRep) and Part.HL
 (polygonal, on the shape's own triangulation). Tessellation is timed separately (ours: extract_shapes;
 PolyAlgo's: shape.tessellate). Ours is single-threaded (the core uses one thread). Also: shadow
 outlines, exact vs segment by segment, and a scaling curve (time vs triangle count, 1k..1M) on a grid
-of spheres. Times are medians; the machine is shared by several jobs, so read the ratios.
+of spheres. Times are medians, with the first call of each view (ours and projectEx) beside them; the
+machine is shared by several jobs, so read the ratios.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ if ROOT not in sys.path:
 
 from AppelWorkbench.engine import primitives, shadows, visibility  # noqa: E402
 from AppelWorkbench.engine.scene import Camera, Light, Scene, SceneObject  # noqa: E402
-from bench.timing import median_time  # noqa: E402
+from bench.timing import first_and_median_time, median_time  # noqa: E402
 
 MODELS = os.path.join(os.path.dirname(ROOT), "shared", "models")
 if not os.path.isdir(MODELS):
@@ -91,13 +92,14 @@ def bench_models(names, repeats):
                                        repeats)
         for view, up in VIEWS:
             cam = Camera.orthographic(view, up=up)
-            t_ours, p = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True,
-                                                                          depth_tolerance=lin), 3 * repeats)
+            t_first, t_ours, p = first_and_median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True,
+                                                                                             depth_tolerance=lin), 3 * repeats)
             t_nocheck, p0 = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True, check_every=0,
                                                                               depth_tolerance=lin), 3 * repeats)
             t_all, p1 = median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True, check_every=1,
                                                                           depth_tolerance=lin), 3 * repeats)
-            t_exact, _ = median_time(lambda: TechDraw.projectEx(shape, FreeCAD.Vector(*view)), repeats)
+            t_exact_first, t_exact, _ = first_and_median_time(lambda: TechDraw.projectEx(shape, FreeCAD.Vector(*view)),
+                                                              repeats)
             turned, t_tess = view_aligned(FreeCAD, shape, cam, lin)
             try:
                 t_poly, vis = median_time(lambda: occt_poly(Part, turned), repeats)
@@ -114,6 +116,10 @@ def bench_models(names, repeats):
                    "stats_no_check": {k: int(v) for k, v in p0["stats"].items()},
                    # Share of the drawn length whose QI differs from the every-piece-checked result.
                    "wrong_length_share_default": wrong_share(p, p1), "wrong_length_share_no_check": wrong_share(p0, p1),
+                   # First call of this view (before the median's calls; the model's first view also pays the
+                   # process's one-time imports), ours and OCCT exact alike.
+                   "ours_qi_first_call_s": t_first, "occt_exact_first_call_s": t_exact_first,
+                   "ours_over_exact_first_calls": t_first / t_exact_first,
                    "ours_qi_s": t_ours, "ours_qi_without_recheck_s": t_nocheck, "ours_qi_check_all_s": t_all,
                    "occt_exact_projectEx_s": t_exact, "occt_polyalgo_s": t_poly,
                    "ours_over_exact": t_ours / t_exact, "ours_over_polyalgo": t_ours / t_poly,
@@ -122,7 +128,7 @@ def bench_models(names, repeats):
             rows.append(row)
             print(f"{name:34s} {str(view):18s} tris {row['triangles']:6d} ours {t_ours:7.4f}s (no recheck {t_nocheck:.4f}s, "
                   f"check all {t_all:.4f}s) exact {t_exact:7.3f}s poly {t_poly:7.3f}s  ours/exact {row['ours_over_exact']:.4f} "
-                  f"ours/poly {row['ours_over_polyalgo']:.4f} load {row['loadavg_1min']:.2f}  stats {row['stats_default']} "
+                  f"ours/poly {row['ours_over_polyalgo']:.4f} first calls: ours {t_first:.4f}s exact {t_exact_first:.3f}s load {row['loadavg_1min']:.2f}  stats {row['stats_default']} "
                   f"wrong share default {row['wrong_length_share_default']:.2e} no check {row['wrong_length_share_no_check']:.2e}",
                   flush=True)
     return rows
@@ -223,6 +229,7 @@ def main(argv=None):
         v = [r[key] for r in m if r["model"] == n and r[key] == r[key]]
         return statistics.median(v) if v else None
     out["summary"] = {n: {"ours_over_exact_median": med("ours_over_exact", n),
+                          "ours_over_exact_first_calls_median": med("ours_over_exact_first_calls", n),
                           "ours_over_polyalgo_median": med("ours_over_polyalgo", n),
                           "ours_without_recheck_over_polyalgo_median": statistics.median(
                               [r["ours_qi_without_recheck_s"] / r["occt_polyalgo_s"] for r in m

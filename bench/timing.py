@@ -14,3 +14,13 @@ def median_time(fn, repeats=3):
         out = fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times), out
+
+
+def first_and_median_time(fn, repeats=3):
+    """(seconds of the first call, median seconds of `repeats` calls after it, the last call's result):
+    the first call of a view pays cold caches and, first in a process, one-time imports and page faults."""
+    t0 = time.perf_counter()
+    out = fn()
+    first = time.perf_counter() - t0
+    med, out = median_time(fn, repeats)
+    return first, med, out
