@@ -458,6 +458,7 @@ struct alignas(32) PacketRays {
   int signX[kPacket / 4], signY[kPacket / 4], signZ[kPacket / 4];
   int negX, negY, negZ;
   bool sameDir;  // every ray of the packet has the same inverse direction
+  bool dirSet[kPacket / 4];  // lane group set up before (SetRays4 may keep what its directions gave)
   // Bounds over the packet: origins, inverse directions (near planes) and grown ones (far planes).
   double olo[3], ohi[3], ilo[3], ihi[3], iflo[3], ifhi[3];
 };
@@ -500,29 +501,44 @@ APPEL_RAY_INLINE void Gather3(const double* a, const int64_t* idx, v4d& x, v4d& 
   z = v4d{p0[2], p1[2], p2[2], p3[2]};
 }
 
+/// True when every lane of a holds the same bits as b's (a NaN equals the same NaN, -0 is not +0).
+APPEL_RAY_INLINE bool SameBits4(v4d a, v4d b) {
+  v4l x, y;
+  std::memcpy(&x, &a, sizeof x);
+  std::memcpy(&y, &b, sizeof y);
+  const v4l differ = x != y;
+  return SignMask(differ) == 0;
+}
+
 /// Rays g..g+3 of P from origins o and directions d: exactly what ShearedRay::Set computes for each
-/// (the same IEEE operations lane by lane; the axis choices as compare masks and blends).
+/// (the same IEEE operations lane by lane; the axis choices as compare masks and blends). A group
+/// whose four directions are, bit for bit, the ones it was set up with before (shadow rays toward a
+/// distant light: every packet) keeps what they gave (the divisions would give the same bits).
 APPEL_RAY_INLINE void SetRays4(PacketRays& P, int g, v4d ox, v4d oy, v4d oz, v4d dx, v4d dy, v4d dz) {
   Store4(P.ox + g, ox); Store4(P.oy + g, oy); Store4(P.oz + g, oz);
+  const bool again = P.dirSet[g / 4] && SameBits4(dx, Load4(P.dx + g)) && SameBits4(dy, Load4(P.dy + g)) &&
+                     SameBits4(dz, Load4(P.dz + g));
+  // kz = MaxDimension(|d|): x when |x| > |y| and |x| > |z|, y when not |x| > |y| but |y| > |z|, else z.
+  const v4d ax = Abs4(dx), ay = Abs4(dy), az = Abs4(dz);
+  const v4l xy = ax > ay, z0 = xy & (ax > az), z1 = ~xy & (ay > az);
+  const v4d dkz = z0 ? dx : (z1 ? dy : dz);
+  const v4d okx = z0 ? oy : (z1 ? oz : ox), oky = z0 ? oz : (z1 ? ox : oy);
+  const v4l swap = dkz < Splat(0.0);  // keep the winding: kx and ky exchanged
+  Store4(P.okx + g, swap ? oky : okx);
+  Store4(P.oky + g, swap ? okx : oky);
+  Store4(P.okz + g, z0 ? ox : (z1 ? oy : oz));
+  if (again) return;
+  P.dirSet[g / 4] = true;
   Store4(P.dx + g, dx); Store4(P.dy + g, dy); Store4(P.dz + g, dz);
   const v4d one = Splat(1.0), grow = Splat(kGrow);
   const v4d ix = one / dx, iy = one / dy, iz = one / dz;
   Store4(P.ix + g, ix); Store4(P.iy + g, iy); Store4(P.iz + g, iz);
   Store4(P.ixf + g, ix * grow); Store4(P.iyf + g, iy * grow); Store4(P.izf + g, iz * grow);
-  // kz = MaxDimension(|d|): x when |x| > |y| and |x| > |z|, y when not |x| > |y| but |y| > |z|, else z.
-  const v4d ax = Abs4(dx), ay = Abs4(dy), az = Abs4(dz);
-  const v4l xy = ax > ay, z0 = xy & (ax > az), z1 = ~xy & (ay > az);
-  const v4d dkz = z0 ? dx : (z1 ? dy : dz);
   const v4d dkx = z0 ? dy : (z1 ? dz : dx), dky = z0 ? dz : (z1 ? dx : dy);
-  const v4d okx = z0 ? oy : (z1 ? oz : ox), oky = z0 ? oz : (z1 ? ox : oy);
-  const v4l swap = dkz < Splat(0.0);  // keep the winding: kx and ky exchanged
   const v4d Dkx = swap ? dky : dkx, Dky = swap ? dkx : dky;
   Store4(P.sx + g, Dkx / dkz);
   Store4(P.sy + g, Dky / dkz);
   Store4(P.sz + g, z0 ? ix : (z1 ? iy : iz));
-  Store4(P.okx + g, swap ? oky : okx);
-  Store4(P.oky + g, swap ? okx : oky);
-  Store4(P.okz + g, z0 ? ox : (z1 ? oy : oz));
   // The axis order per lane: kz = 0 -> (1, 2), 1 -> (2, 0), 2 -> (0, 1), kx and ky exchanged on swap.
   const v4l c0 = {0, 0, 0, 0}, c1 = {1, 1, 1, 1}, c2 = {2, 2, 2, 2};
   const v4l kx0 = z0 ? c1 : (z1 ? c2 : c0), ky0 = z0 ? c2 : (z1 ? c0 : c1);
@@ -957,6 +973,7 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
   int64_t packets = 0;
   FirstHitVisit visit[kPacket];
   PacketRays P;
+  for (bool& set : P.dirSet) set = false;
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
     const int n = PacketIndices(order, i0, end, index);
     for (int g = 0; g < n; g += 4) {
@@ -1048,6 +1065,7 @@ APPEL_RAY_INLINE int64_t OccludedRays(const RayTrees& trees, const double* o, co
   int64_t packets = 0;
   AnyHitVisit visit[kPacket];
   PacketRays P;
+  for (bool& set : P.dirSet) set = false;
   const v4d unit = Splat(1.0), noLimit = Splat(kInf);
   for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
     const int n = PacketIndices(order, i0, end, index);
@@ -1099,6 +1117,7 @@ APPEL_RAY_TARGET void ShadowOriginsRange(const RayTrees& trees, const double* o,
 APPEL_RAY_TARGET void ShearRaysRange(const double* o, const double* d, size_t n, ShearedRay* out) {
   int64_t index[kPacket];
   PacketRays P;
+  for (bool& set : P.dirSet) set = false;
   for (size_t i0 = 0; i0 < n; i0 += kPacket) {
     const int m = PacketIndices(nullptr, static_cast<int64_t>(i0), static_cast<int64_t>(n), index);
     for (int g = 0; g < m; g += 4) {
