@@ -31,20 +31,9 @@ bool SameValue(double a, double b) { return SameBits(a, b) || (std::isnan(a) && 
 const double kSpecial[] = {0.0, -0.0, 1.0, -1.0, 0.5, -0.5, kInf, -kInf, std::nan(""), 5e-324, -5e-324,
                            1.7976931348623157e308, -1.7976931348623157e308, 3.0e-200, -7.5e150};
 
-TEST(RayCastLanes, FourAtATimeSetupEqualsShearedRaySetBitForBit) {
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> u(-1, 1);
-  const size_t n = 4099;  // not a multiple of 4 or 16: the last packet is partial
-  std::vector<double> o(3 * n), d(3 * n);
-  for (size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) {
-      o[3 * i + k] = u(rng) * 10;
-      d[3 * i + k] = u(rng);
-      const size_t pick = rng() % 8;
-      if (pick == 0) d[3 * i + k] = kSpecial[rng() % (sizeof kSpecial / sizeof kSpecial[0])];
-      if (pick == 1 && k > 0) d[3 * i + k] = (rng() % 2 ? 1 : -1) * d[3 * i + k - 1];  // |tie|
-      if (pick == 2) o[3 * i + k] = kSpecial[rng() % (sizeof kSpecial / sizeof kSpecial[0])];
-    }
+/// ShearRays (the batches' setup, every instruction set) gives what ShearedRay::Set gives, bit for bit.
+void ExpectSetupEqualsSet(const std::vector<double>& o, const std::vector<double>& d) {
+  const size_t n = o.size() / 3;
   for (RayIsa isa : Isas()) {
     std::vector<ShearedRay> got(n);
     ShearRays(o.data(), d.data(), n, isa, got.data());
@@ -64,6 +53,51 @@ TEST(RayCastLanes, FourAtATimeSetupEqualsShearedRaySetBitForBit) {
       for (int k = 0; k < 15; ++k) ASSERT_TRUE(SameBits(gv[k], wv[k])) << i << " field " << k;
     }
   }
+}
+
+TEST(RayCastLanes, FourAtATimeSetupEqualsShearedRaySetBitForBit) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const size_t n = 4099;  // not a multiple of 4 or 16: the last packet is partial
+  std::vector<double> o(3 * n), d(3 * n);
+  for (size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      o[3 * i + k] = u(rng) * 10;
+      d[3 * i + k] = u(rng);
+      const size_t pick = rng() % 8;
+      if (pick == 0) d[3 * i + k] = kSpecial[rng() % (sizeof kSpecial / sizeof kSpecial[0])];
+      if (pick == 1 && k > 0) d[3 * i + k] = (rng() % 2 ? 1 : -1) * d[3 * i + k - 1];  // |tie|
+      if (pick == 2) o[3 * i + k] = kSpecial[rng() % (sizeof kSpecial / sizeof kSpecial[0])];
+    }
+  ExpectSetupEqualsSet(o, d);
+}
+
+TEST(RayCastLanes, RepeatedDirectionsKeepTheirSetupOnlyWhenTheBitsAreEqual) {
+  // Shadow rays toward a distant light: a lane group whose directions equal, bit for bit, those it
+  // was set up with keeps their inverses, shear and axis order. Runs of three packets share one
+  // direction (specials included); now and then one ray differs by a signed zero, one ulp or a NaN.
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const size_t n = 48 * 40 + 7;
+  std::vector<double> o(3 * n), d(3 * n);
+  double dir[3] = {0, 0, 0};
+  for (size_t i = 0; i < n; ++i) {
+    if (i % 48 == 0)
+      for (int k = 0; k < 3; ++k) {
+        dir[k] = rng() % 4 == 0 ? kSpecial[rng() % (sizeof kSpecial / sizeof kSpecial[0])] : u(rng);
+        if (rng() % 6 == 0) dir[k] = (rng() % 2) ? 0.0 : -0.0;
+      }
+    for (int k = 0; k < 3; ++k) {
+      o[3 * i + k] = rng() % 16 == 0 ? kSpecial[rng() % (sizeof kSpecial / sizeof kSpecial[0])] : u(rng) * 10;
+      d[3 * i + k] = dir[k];
+    }
+    const size_t change = rng() % 24;
+    const int k = static_cast<int>(rng() % 3);
+    if (change == 0) d[3 * i + k] = -d[3 * i + k];  // a zero changes only its sign bit
+    if (change == 1) d[3 * i + k] = std::nextafter(d[3 * i + k], kInf);
+    if (change == 2) d[3 * i + k] = std::nan("");
+  }
+  ExpectSetupEqualsSet(o, d);
 }
 
 TEST(RayCastLanes, ShadowRayOriginsEqualOffsetRayOriginBitForBit) {
