@@ -286,3 +286,28 @@ TEST(ShadowOutlines, SegmentsAgreeWithExactWithinTheSegmentLength) {
     EXPECT_LE(dist(sg.model[6 * k + 3], sg.model[6 * k + 4]), 0.005);
   }
 }
+
+TEST(QuantitativeInvisibility, PiercingBoxesAgreeWithDirectCountWithoutRecheck) {
+  // Boxes that pass through one another: lines enter and leave other boxes' faces away from any
+  // contour, so the walk finds those triangles by the tolerance search and clips them (the clip
+  // reused from the search). No re-check (checkEvery 0), so no sweep can repair a wrong walk.
+  std::mt19937 rng(1967);
+  std::uniform_real_distribution<double> u(0, 1);
+  uint64_t toleranceLines = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    Soup s;
+    for (int i = 0; i < 6; ++i) {
+      const Point3 lo(2.0 * u(rng), 2.0 * u(rng), 2.0 * u(rng));
+      s.AddBox(lo, lo + Point3(0.6 + 1.5 * u(rng), 0.6 + 1.5 * u(rng), 0.6 + 1.5 * u(rng)), 3 * u(rng));
+    }
+    ViewFrame fr = Ortho({u(rng) - 0.5, u(rng) - 0.5, 0.3 + u(rng)}, {0, 0, 1});
+    fr.origin = {1.5, 1.5, 1.5};
+    if (trial % 3 == 2) fr.distance = 20 + 10 * u(rng);
+    const HiddenLineResult r = ComputeHiddenLines(s.Mesh(), s.Lines(), fr, 0);
+    ASSERT_EQ(r.status, Status::Ok);
+    EXPECT_EQ(r.stats.disagreements, 0u) << "trial " << trial;
+    toleranceLines += r.stats.toleranceLines;
+    ExpectPiecesMatchDirectCount(s, fr, r);
+  }
+  EXPECT_GT(toleranceLines, 20u);  // the tolerance search's clips were exercised
+}

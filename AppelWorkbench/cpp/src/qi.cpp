@@ -618,6 +618,11 @@ bool ViewMesh::HidingInterval(int32_t t, const Point3& a, const Point3& b, doubl
   }
   double l = 0, h = 1, z0, z1;
   if (!ClipWithDepth(t, a, b, &l, &h, &z0, &z1)) return false;
+  return HidingPart(t, a, b, l, h, z0, z1, lo, hi);
+}
+
+bool ViewMesh::HidingPart(int32_t t, const Point3& a, const Point3& b, double l, double h, double z0, double z1, double* lo,
+                          double* hi) const {
   const double tol = TolFor(t, a, b);
   const double d0 = z0 - (a.z + l * (b.z - a.z)) - tol, d1 = z1 - (a.z + h * (b.z - a.z)) - tol;
   if (d0 <= 0 && d1 <= 0) return false;
@@ -706,6 +711,7 @@ int ViewMesh::ToleranceEvents(const Point3& a, const Point3& b, const int32_t* e
       ++events;
       nearMark_[t] = nearEpoch_;
       near_.push_back(t);
+      tolClip_.push_back({lo, hi, z0, z1});
     }
   });
   return events;
@@ -718,6 +724,8 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   MarkNear(va, vb, exclude, nExclude);
   // Surfaces within the depth tolerance of the line inside their projection (touching or piercing
   // parts): contours cannot see where they start hiding it, so they are clipped like the near ones.
+  const size_t nearAtEnds = near_.size();
+  tolClip_.clear();
   if (ToleranceEvents(a, b, exclude, nExclude) > 0 && stats) ++stats->toleranceLines;
   std::vector<Event>& events = walkEvents_;
   events.clear();
@@ -785,7 +793,8 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   if (stats) stats->crossings += events.size();
   // Near triangles: clipped exactly against the line (their depth meets the line's at an end).
   int rel0 = 0, rel1 = 0;
-  for (int32_t t : near_) {
+  for (size_t k = 0; k < near_.size(); ++k) {
+    const int32_t t = near_[k];
     // CountHiding at a vertex counts every hiding triangle; the line's count leaves its own faces out.
     // (Depth first: the cheaper test, and a triangle at the line's end is rarely in front of it there.)
     if (PlaneDepth(t, a.x, a.y) - a.z > depthTol_ && InsideDisplaced(t, a.x, a.y)) --rel0;
@@ -793,7 +802,14 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
     if (Excluded(triFace_[t], exclude, nExclude)) continue;
     if (LeavesOutside(t, a, b) || LeavesOutside(t, b, a)) continue;
     double lo, hi;
-    if (!HidingInterval(t, a, b, &lo, &hi, /*filter=*/false)) continue;  // it meets the line's end: no filter decides
+    if (k >= nearAtEnds) {
+      // Found by the tolerance search, which clipped it already: the same clip (its interval is a
+      // sliver's only if empty here), so only the depth part is left.
+      const TolClip& c = tolClip_[k - nearAtEnds];
+      if (!(c.lo < c.hi) || !HidingPart(t, a, b, c.lo, c.hi, c.z0, c.z1, &lo, &hi)) continue;
+    } else if (!HidingInterval(t, a, b, &lo, &hi, /*filter=*/false)) {
+      continue;  // it meets the line's end: no filter decides
+    }
     events.push_back({lo, +1});
     events.push_back({hi, -1});
   }

@@ -221,6 +221,9 @@ class ViewMesh {
   /// the eye than the line by more than the depth tolerance; false if empty.
   /// filter: try PlaneSide first (useless for a triangle meeting the line's end).
   bool HidingInterval(int32_t t, const Point3& a, const Point3& b, double* lo, double* hi, bool filter = true) const;
+  /// The rest of HidingInterval once the clip [l, h] (l < h) with the triangle's depths z0, z1 at its ends is known.
+  bool HidingPart(int32_t t, const Point3& a, const Point3& b, double l, double h, double z0, double z1, double* lo,
+                  double* hi) const;
 
   ViewFrame frame_;
   std::vector<Point3> sv_;
@@ -262,6 +265,12 @@ class ViewMesh {
   uint32_t nearEpoch_ = 0;
   std::vector<int32_t> near_;
   std::vector<int64_t> nearEdges_;
+  /// The clip of each triangle the tolerance search added to near_ (in that order, after the ones at
+  /// the line's ends): ClipWithDepth's interval and depths, reused by the walk's near-triangle pass.
+  struct TolClip {
+    double lo, hi, z0, z1;
+  };
+  std::vector<TolClip> tolClip_;
   std::vector<QiEvent> walkEvents_, sweepEvents_;  // reused by WalkLine and Sweep
   double depthTol_ = 0, sceneSize_ = 0;
 };
