@@ -100,6 +100,40 @@ inline double CrossT(const Point3& c0, const Point3& c1, const Point3& a, const 
   return t < 0 ? 0.0 : (t > 1 ? 1.0 : t);
 }
 
+/// The four products a crossing of the segment a-b with the line c0 -> c1 is decided from: Orient2dFast's
+/// of a and of b against c0 -> c1 (l, r each) are CrossT(c0, c1, a, b)'s (pa, qa, pb, qb) operation for
+/// operation, so computing them once gives both the very same bits.
+struct EdgeProducts {
+  double pa, qa, pb, qb;
+  EdgeProducts(const Point3& c0, const Point3& c1, const Point3& a, const Point3& b) {
+    const double ex = c1.x - c0.x, ey = c1.y - c0.y;
+    pa = ex * (a.y - c0.y); qa = ey * (a.x - c0.x); pb = ex * (b.y - c0.y); qb = ey * (b.x - c0.x);
+  }
+  /// Orient2dFast's float filter on the products (l, r): its sign where the filter decides, else 0.
+  static int Filtered(double l, double r) {
+    const double det = l - r, bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
+    if (det > bound) return 1;
+    if (-det > bound) return -1;
+    return 0;
+  }
+  /// OrientDisplacedPoint(c0, c1, a.x, a.y) and (b.x, b.y), from the products where the filter decides.
+  void PointSides(const Point3& c0, const Point3& c1, const Point3& a, const Point3& b, int* oa, int* ob) const {
+    *oa = Filtered(pa, qa);
+    if (*oa == 0) *oa = OrientDisplacedPoint(c0, c1, a.x, a.y);
+    *ob = Filtered(pb, qb);
+    if (*ob == 0) *ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
+  }
+  /// CrossT(c0, c1, a, b): its well-conditioned branch from the products, else CrossT itself.
+  double Cross(const Point3& c0, const Point3& c1, const Point3& a, const Point3& b) const {
+    const double fa = pa - qa, fb = pb - qb;
+    const double err = 8.9e-16 * (std::fabs(pa) + std::fabs(qa) + std::fabs(pb) + std::fabs(qb));
+    if (!(err <= 1e-13 * (std::fabs(fa) + std::fabs(fb)))) return CrossT(c0, c1, a, b);
+    const double den = fa - fb;
+    const double t = den != 0 ? fa / den : 0.5;
+    return t < 0 ? 0.0 : (t > 1 ? 1.0 : t);
+  }
+};
+
 /// The tie rule for points of a line (docs/hidden-lines.md): side of the point a + t (b - a) of the
 /// displaced line a'-b' against the directed line c0 -> c1 (c0, c1 given in vertex-id order; `flip`
 /// reverses the direction). Decided by the exact sides of the displaced ends; where they differ, by t
@@ -550,10 +584,12 @@ bool ViewMesh::ClipWithDepth(int32_t t, const Point3& a, const Point3& b, double
     const int32_t u = v[k], w = v[(k + 1) % 3];
     const bool flip = u > w;
     const Point3 &c0 = sv_[flip ? w : u], &c1 = sv_[flip ? u : w];
-    int oa = OrientDisplacedPoint(c0, c1, a.x, a.y), ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
+    const EdgeProducts pr(c0, c1, a, b);
+    int oa, ob;
+    pr.PointSides(c0, c1, a, b, &oa, &ob);
     if (flip) { oa = -oa; ob = -ob; }
     if (oa == ob) { if (oa <= 0) return false; continue; }
-    const double r = CrossT(c0, c1, a, b);
+    const double r = pr.Cross(c0, c1, a, b);
     if (oa > 0) { if (r < h) { h = r; eh = k; } } else if (r > l) { l = r; el = k; }
   }
   // A sliver seen almost edge-on may be crossed over a parameter interval below the resolution of t;
@@ -737,12 +773,19 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
     // Nowhere nearer than the line by the tolerance (the interpolated depths below stay within their
     // ends' range up to rounding): the depth test further down would reject it.
     if (std::max(c0.z, c1.z) - lineZMin < depthTol_ - 4e-16 * (std::fabs(c0.z) + std::fabs(c1.z) + lineZAbs)) return;
-    const int oa = OrientDisplacedPoint(c0, c1, a.x, a.y), ob = OrientDisplacedPoint(c0, c1, b.x, b.y);
+    const EdgeProducts pc(c0, c1, a, b);
+    int oa, ob;
+    pc.PointSides(c0, c1, a, b, &oa, &ob);
     if (oa == ob) return;
-    if (OrientDisplacedLine(a, b, c0) == OrientDisplacedLine(a, b, c1)) return;
-    const double t = CrossT(c0, c1, a, b);
+    // The line's side of c0 and c1 (OrientDisplacedLine: the same products as CrossT(a, b, c0, c1)).
+    const EdgeProducts pl(a, b, c0, c1);
+    int o0 = EdgeProducts::Filtered(pl.pa, pl.qa), o1 = EdgeProducts::Filtered(pl.pb, pl.qb);
+    if (o0 == 0) o0 = OrientDisplacedLine(a, b, c0);
+    if (o1 == 0) o1 = OrientDisplacedLine(a, b, c1);
+    if (o0 == o1) return;
+    const double t = pc.Cross(c0, c1, a, b);
     // Depth at the crossing along the crossed edge (every triangle on it has that depth there).
-    const double sc = CrossT(a, b, c0, c1);
+    const double sc = pl.Cross(a, b, c0, c1);
     const double dz = c0.z + sc * (c1.z - c0.z) - (a.z + t * (b.z - a.z));
     if (!(dz > depthTol_)) return;
     int weight = 0;
