@@ -215,10 +215,10 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   facing_.assign(nt, 0);
   triBox_.resize(nt);
   plane_.resize(nt);
-  hidingIds_.clear();
-  allIds_.clear();
-  hidingIds_.reserve(nt);
-  allIds_.reserve(nt);
+  // Indexed writes into tables sized for the most, trimmed after (no per-item capacity checks).
+  hidingIds_.resize(nt);
+  allIds_.resize(nt);
+  size_t nHiding = 0, nAll = 0;
   for (size_t t = 0; t < nt; ++t) {
     std::array<int32_t, 3> v = {mesh.triangles[3 * t], mesh.triangles[3 * t + 1], mesh.triangles[3 * t + 2]};
     const int32_t f = mesh.triFace[t];
@@ -241,9 +241,13 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     triBox_[t] = b;
     const Vector3 nrm = Cross(sv_[v[1]] - sv_[v[0]], sv_[v[2]] - sv_[v[0]]);
     plane_[t] = {nrm.x, nrm.y, nrm.z, Dot(nrm, sv_[v[0]] - Point3()), std::fabs(nrm.x) + std::fabs(nrm.y) + std::fabs(nrm.z)};
-    if (o != 0) allIds_.push_back(static_cast<int32_t>(t));
-    if (hiding_[t]) hidingIds_.push_back(static_cast<int32_t>(t));
+    allIds_[nAll] = static_cast<int32_t>(t);
+    nAll += o != 0;
+    hidingIds_[nHiding] = static_cast<int32_t>(t);
+    nHiding += hiding_[t] != 0;
   }
+  hidingIds_.resize(nHiding);
+  allIds_.resize(nAll);
   allGridBuilt_ = false;  // built on first use (shadows only)
   // Triangle-edge table: every edge with the triangles on it, in (min vertex, max vertex, triangle)
   // order: bucketed by the smaller vertex (linear), each small bucket sorted by insertion.
@@ -263,26 +267,28 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
         if (u != w) items[fill[std::min(u, w)]++] = {std::max(u, w), static_cast<int32_t>(3 * t + k)};
       }
     triEdge_.assign(nt, {-1, -1, -1});
-    edgeKey_.clear(); edgeTriStart_.clear(); edgeTri_.clear();
-    edgeKey_.reserve(items.size()); edgeTriStart_.reserve(items.size() + 1);
-    edgeTri_.reserve(items.size());
+    edgeKey_.resize(items.size()); edgeTriStart_.resize(items.size() + 1);
+    edgeTri_.resize(items.size());
     vertEdgeStart_.assign(nv + 1, 0);
+    uint32_t nEdges = 0;
     for (size_t v = 0; v < nv; ++v) {
-      vertEdgeStart_[v] = static_cast<uint32_t>(edgeKey_.size());
+      vertEdgeStart_[v] = nEdges;
       const uint32_t b0 = bstart[v], b1 = bstart[v + 1];
       for (uint32_t i = b0 + 1; i < b1; ++i)  // stable: triangles stay in increasing order per edge
         for (uint32_t j = i; j > b0 && items[j - 1].first > items[j].first; --j) std::swap(items[j - 1], items[j]);
       for (uint32_t i = b0; i < b1; ++i) {
         if (i == b0 || items[i].first != items[i - 1].first) {
-          edgeKey_.push_back(EdgeKey(static_cast<int32_t>(v), items[i].first));
-          edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
+          edgeKey_[nEdges] = EdgeKey(static_cast<int32_t>(v), items[i].first);
+          edgeTriStart_[nEdges++] = i;  // edgeTri_ is items' order
         }
-        edgeTri_.push_back(items[i].second / 3);
-        triEdge_[items[i].second / 3][items[i].second % 3] = static_cast<int32_t>(edgeKey_.size() - 1);
+        edgeTri_[i] = items[i].second / 3;
+        triEdge_[items[i].second / 3][items[i].second % 3] = static_cast<int32_t>(nEdges - 1);
       }
     }
-    edgeTriStart_.push_back(static_cast<uint32_t>(edgeTri_.size()));
-    vertEdgeStart_[nv] = static_cast<uint32_t>(edgeKey_.size());
+    edgeKey_.resize(nEdges);
+    edgeTriStart_[nEdges] = static_cast<uint32_t>(items.size());
+    edgeTriStart_.resize(nEdges + 1);
+    vertEdgeStart_[nv] = nEdges;
   }
   // Contour lines (Appel 1967): edges where the hiding triangles on the two sides differ in number.
   contours_.clear(); contourTri_.clear(); contourSide_.clear();
