@@ -311,3 +311,41 @@ TEST(QuantitativeInvisibility, PiercingBoxesAgreeWithDirectCountWithoutRecheck) 
   }
   EXPECT_GT(toleranceLines, 20u);  // the tolerance search's clips were exercised
 }
+
+TEST(QuantitativeInvisibility, EdgeTableOfHidingTrianglesGivesTheSameContours) {
+  // ComputeHiddenLines builds the triangle-edge table from the hiding triangles only: the contours
+  // (edges, their hiding triangles and sides) and every edge's contour answer must be the full table's.
+  std::mt19937 rng(1969);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int trial = 0; trial < 8; ++trial) {
+    Soup s;
+    for (int i = 0; i < 5; ++i) {
+      const Point3 lo(2.0 * u(rng), 2.0 * u(rng), 2.0 * u(rng));
+      s.AddBox(lo, lo + Point3(0.5 + u(rng), 0.5 + u(rng), 0.5 + u(rng)), 3 * u(rng));
+    }
+    ViewFrame fr = Ortho({u(rng) - 0.5, u(rng) - 0.5, 0.3 + u(rng)}, {0, 0, 1});
+    if (trial % 2) fr.distance = 20 + 10 * u(rng);
+    ViewMesh all, hiding;
+    ASSERT_EQ(all.Build(s.Mesh(), fr), Status::Ok);
+    ASSERT_EQ(hiding.Build(s.Mesh(), fr, -1, /*hidingEdgesOnly=*/true), Status::Ok);
+    ASSERT_EQ(all.contours().size(), hiding.contours().size()) << "trial " << trial;
+    ASSERT_GT(all.contours().size(), 0u);
+    for (size_t c = 0; c < all.contours().size(); ++c) {
+      const ContourEdge &x = all.contours()[c], &y = hiding.contours()[c];
+      EXPECT_EQ(x.v0, y.v0);
+      EXPECT_EQ(x.v1, y.v1);
+      EXPECT_EQ(x.triEnd - x.triBegin, y.triEnd - y.triBegin);
+      EXPECT_EQ(all.ContourWeight(x.v0, x.v1), hiding.ContourWeight(y.v0, y.v1));
+    }
+    const int32_t nv = static_cast<int32_t>(s.v.size() / 3);
+    for (size_t k = 0; k < s.t.size(); ++k) {
+      const int32_t p = s.t[k], q = s.t[k % 3 == 2 ? k - 2 : k + 1];
+      ASSERT_LT(std::max(p, q), nv);
+      EXPECT_EQ(all.IsContour(p, q), hiding.IsContour(p, q));
+      EXPECT_EQ(all.ContourWeight(p, q), hiding.ContourWeight(p, q));
+    }
+    // The walks read the same: every line's pieces from either table, with no re-check.
+    const HiddenLineResult r = ComputeHiddenLines(s.Mesh(), s.Lines(), fr, 0);
+    ExpectPiecesMatchDirectCount(s, fr, r);
+  }
+}

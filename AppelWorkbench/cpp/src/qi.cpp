@@ -189,7 +189,7 @@ ViewFrame ViewFrame::FromLight(const Vector3& dirOrPos, bool isPoint, const Poin
   return f;
 }
 
-Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double depthTolerance) {
+Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double depthTolerance, bool hidingEdgesOnly) {
   frame_ = frame;
   const size_t nv = mesh.nVertices, nt = mesh.nTriangles;
   sv_.assign(nv, Point3());
@@ -250,22 +250,25 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   allIds_.resize(nAll);
   allGridBuilt_ = false;  // built on first use (shadows only)
   // Triangle-edge table: every edge with the triangles on it, in (min vertex, max vertex, triangle)
-  // order: bucketed by the smaller vertex (linear), each small bucket sorted by insertion.
+  // order: bucketed by the smaller vertex (linear), each small bucket sorted by insertion. With
+  // hidingEdgesOnly, the hiding triangles alone (all that contours and walks read of it).
   {
     std::vector<uint32_t> bstart(nv + 1, 0);
     for (size_t t = 0; t < nt; ++t)
-      for (int k = 0; k < 3; ++k) {
-        const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
-        if (u != w) ++bstart[std::min(u, w) + 1];
-      }
+      if (!hidingEdgesOnly || hiding_[t])
+        for (int k = 0; k < 3; ++k) {
+          const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
+          if (u != w) ++bstart[std::min(u, w) + 1];
+        }
     for (size_t i = 0; i < nv; ++i) bstart[i + 1] += bstart[i];
     std::vector<std::pair<int32_t, int32_t>> items(bstart[nv]);  // (max vertex, 3 * triangle + its edge)
     std::vector<uint32_t> fill(bstart.begin(), bstart.end() - 1);
     for (size_t t = 0; t < nt; ++t)
-      for (int k = 0; k < 3; ++k) {
-        const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
-        if (u != w) items[fill[std::min(u, w)]++] = {std::max(u, w), static_cast<int32_t>(3 * t + k)};
-      }
+      if (!hidingEdgesOnly || hiding_[t])
+        for (int k = 0; k < 3; ++k) {
+          const int32_t u = tri_[t][k], w = tri_[t][(k + 1) % 3];
+          if (u != w) items[fill[std::min(u, w)]++] = {std::max(u, w), static_cast<int32_t>(3 * t + k)};
+        }
     triEdge_.assign(nt, {-1, -1, -1});
     edgeKey_.resize(items.size()); edgeTriStart_.resize(items.size() + 1);
     edgeTri_.resize(items.size());
@@ -1006,7 +1009,7 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
                                     int checkEvery, double depthTolerance) {
   HiddenLineResult r;
   ViewMesh vm;
-  r.status = vm.Build(mesh, frame, depthTolerance);
+  r.status = vm.Build(mesh, frame, depthTolerance, /*hidingEdgesOnly=*/true);
   if (r.status != Status::Ok) return r;
   r.stats.contours = vm.contours().size();
   for (int32_t t = 0; t < static_cast<int32_t>(mesh.nTriangles); ++t) r.stats.hidingTriangles += vm.TriHiding(t);

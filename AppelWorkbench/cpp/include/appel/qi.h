@@ -93,7 +93,10 @@ struct QiStats {
 class ViewMesh {
  public:
   /// depthTolerance < 0: kDepthTolerance x the scene diagonal; else that many screen units.
-  Status Build(const MeshInput& mesh, const ViewFrame& frame, double depthTolerance = -1);
+  /// hidingEdgesOnly: the triangle-edge table holds the hiding triangles only, all that contours, the
+  /// walks and the counts read of it (an edge no hiding triangle has is then no edge: IsContour and
+  /// ContourWeight answer as before, EdgeFaces lists the hiding triangles' faces only).
+  Status Build(const MeshInput& mesh, const ViewFrame& frame, double depthTolerance = -1, bool hidingEdgesOnly = false);
 
   /// QI along the segment a-b (screen points). `exclude` lists faces that carry the segment (they never
   /// hide it); contours sharing vertex va or vb (ids, -1 = none) meet the line only at its ends and are
