@@ -74,6 +74,17 @@ class RayScene:
         self._core.traversal = name
 
     @property
+    def light_grid(self):
+        """Shadow rays toward a distant light (one direction for the whole batch): "auto" (a
+        light-space grid built for the call on the packet path when the batch has at least four rays
+        a triangle, the default), "off" (the BVH) or "always"; same answers."""
+        return self._core.light_grid
+
+    @light_grid.setter
+    def light_grid(self, name):
+        self._core.light_grid = name
+
+    @property
     def isa(self):
         """Kernel instruction set: "avx2" where the CPU has it (default) or "sse2" (the baseline; also
         forced for new scenes by the environment variable APPEL_RAY_ISA=sse2); same answers."""

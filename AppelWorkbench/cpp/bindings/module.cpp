@@ -155,6 +155,19 @@ void SetRayTraversal(appel::RayScene& s, const std::string& name) {
   else if (name == "binary") s.SetTraversal(appel::RayTraversal::Binary);
   else throw nb::value_error("traversal: 'packet', 'wide' or 'binary'");
 }
+std::string LightGridName(const appel::RayScene& s) {
+  switch (s.LightGridSetting()) {
+    case appel::LightGridUse::Auto: return "auto";
+    case appel::LightGridUse::Off: return "off";
+    default: return "always";
+  }
+}
+void SetLightGrid(appel::RayScene& s, const std::string& name) {
+  if (name == "auto") s.SetLightGrid(appel::LightGridUse::Auto);
+  else if (name == "off") s.SetLightGrid(appel::LightGridUse::Off);
+  else if (name == "always") s.SetLightGrid(appel::LightGridUse::Always);
+  else throw nb::value_error("light_grid: 'auto', 'off' or 'always'");
+}
 std::string RayIsaName(const appel::RayScene& s) { return s.Isa() == appel::RayIsa::Avx2 ? "avx2" : "sse2"; }
 void SetRayIsa(appel::RayScene& s, const std::string& name) {
   if (name != "avx2" && name != "sse2") throw nb::value_error("isa: 'avx2' or 'sse2'");
@@ -436,6 +449,9 @@ NB_MODULE(_appel, m) {
       .def_prop_ro("bvh_nodes", [](const appel::RayScene& s) { return s.bvh().nodes.size(); })
       .def_prop_rw("traversal", &RayTraversalName, &SetRayTraversal,
                    "Query path: 'packet' (coherent rays together through the 4-wide BVH, default), 'wide' (4-wide, ray by ray) or 'binary' (the reference); answers are identical.")
+      .def_prop_rw("light_grid", &LightGridName, &SetLightGrid,
+                   "Shadow rays toward a distant light through a light-space grid: 'auto' (packet path, batches of four rays a triangle or more), 'off' (the BVH) or 'always'; answers are identical.")
+      .def_prop_ro("last_batch_used_light_grid", &appel::RayScene::LastBatchUsedLightGrid)
       .def_prop_rw("isa", &RayIsaName, &SetRayIsa,
                    "Kernel instruction set: 'avx2' (default where the CPU has it) or 'sse2' (baseline).")
       .def("intersect", &RayIntersect, "origins"_a, "directions"_a, "tmax"_a, "threads"_a = 1,

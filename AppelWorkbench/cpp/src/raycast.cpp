@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "appel/lightgrid.h"
 #include "appel/predicates.h"
 
 namespace appel {
@@ -30,12 +31,14 @@ constexpr double kSplitFraction = 32;  // references no longer than 1/32 of the 
 #define APPEL_RAY_ISA sse2
 #define APPEL_RAY_TARGET
 #include "raycast_kernel.h"
+#include "raycast_lightgrid.h"
 #undef APPEL_RAY_ISA
 #undef APPEL_RAY_TARGET
 #define APPEL_RAY_ISA avx2
 #define APPEL_RAY_TARGET __attribute__((target("avx2")))
 #define APPEL_RAY_AVX2
 #include "raycast_kernel.h"
+#include "raycast_lightgrid.h"
 #undef APPEL_RAY_ISA
 #undef APPEL_RAY_TARGET
 #undef APPEL_RAY_AVX2
@@ -75,8 +78,12 @@ Status RayScene::Build(const double* vertices, size_t nv, const int32_t* triangl
   std::vector<Point3> corners(3 * nt);
   faceNormal_.assign(static_cast<size_t>(maxFace + 1), Vector3());
   Bounds3 all;
+  prims_.resize(nt);
+  maxAbs_ = 0;
+  for (size_t i = 0; i < 3 * nv; ++i) maxAbs_ = std::max(maxAbs_, std::fabs(vertices[i]));
   for (size_t i = 0; i < nt; ++i) {
     const Point3 a = V(triangles[3 * i]), b = V(triangles[3 * i + 1]), c = V(triangles[3 * i + 2]);
+    prims_[i] = TriangleRecord{a, b, c, triFace[i], static_cast<int32_t>(i)};
     corners[3 * i] = a;
     corners[3 * i + 1] = b;
     corners[3 * i + 2] = c;
@@ -259,6 +266,9 @@ int32_t RayScene::CountHits(const Point3& o, const Vector3& d, double tMax) cons
 // region, CPU taken from whatever runs next on a 2-core machine).
 constexpr int64_t kChunk = 256;
 constexpr int64_t kRaysPerThread = 4096;  // smaller batches: fewer threads (starting one costs ~30 us)
+// Auto: a light-space grid for batches of at least this many rays a triangle (its build costs about
+// what tracing 1-3 rays a triangle through the BVH does on the bench scenes: Round 6).
+constexpr size_t kGridRaysPerTriangle = 4;
 
 namespace {
 
@@ -329,9 +339,41 @@ void RayScene::IntersectBatch(const double* o, const double* d, const double* tM
   });
 }
 
+namespace {
+
+/// Whether rows 1..n-1 of the n x 3 directions hold row 0's bits (signed zeros and NaNs apart): then,
+/// and only then, every row equals the one before it, i.e. the array equals itself shifted by a row.
+bool SameDirections(const double* d, size_t n) {
+  return n < 2 || std::memcmp(d + 3, d, 3 * (n - 1) * sizeof(double)) == 0;
+}
+
+}  // namespace
+
 void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, const int32_t* exclude,
                              int excludeCols, const double* pError, size_t n, int threads, uint8_t* out) const {
   const RayTrees trees = Trees();
+  lastGrid_ = false;
+  // A distant light (one direction, bit for bit): a light-space grid for this call instead of the BVH,
+  // when the batch is worth building it for (Auto: the packet path, kGridRaysPerTriangle rays a
+  // triangle). Mixed directions, target mode, and a grid that would be poor (LightGrid::Build says
+  // when) take the BVH below.
+  const bool gridWanted =
+      lightGrid_ == LightGridUse::Always ||
+      (lightGrid_ == LightGridUse::Auto && trees.packets && n >= kGridRaysPerTriangle * prims_.size());
+  if (!toTarget && n > 0 && gridWanted && SameDirections(d, n)) {
+    const ShearedRay dir(Point3(0, 0, 0), Vector3(d[0], d[1], d[2]));
+    appel::LightGrid grid;
+    if (grid.Build(dir, prims_.data(), prims_.size(), maxAbs_)) {
+      auto* gridRange = isa_ == RayIsa::Avx2 ? &avx2::OccludedGridRange : &sse2::OccludedGridRange;
+      ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
+        gridRange(trees, grid, prims_.data(), dir, o, d, exclude, excludeCols, pError, b, e, out);
+        return int64_t{0};
+      });
+      lastPackets_ = 0;
+      lastGrid_ = true;
+      return;
+    }
+  }
   auto* range = isa_ == RayIsa::Avx2 ? &avx2::OccludedRange : &sse2::OccludedRange;
   const bool tiles = trees.packets && !toTarget;
   const BatchOrder order(tiles ? o : nullptr, d, tiles ? n : 0, threads);

@@ -54,6 +54,11 @@ struct RayTrees {
 /// How a RayScene traverses: packets of coherent rays through the 4-wide tree, ray by ray otherwise
 /// (default); the 4-wide tree ray by ray; or the binary tree ray by ray (the reference path).
 enum class RayTraversal { Packet, Wide, Binary };
+/// Shadow rays toward a distant light (direction mode, every direction the same bits) may go through a
+/// light-space grid built for the call (LightGrid) instead of the BVH; the same answers. Auto: on the
+/// packet path for batches of at least four rays a triangle; Off: never (the BVH, the reference);
+/// Always: whenever the batch allows it (tests: small batches, every traversal).
+enum class LightGridUse { Auto, Off, Always };
 /// Which instruction set the kernels use: AVX2 where the CPU has it (default), else the SSE2 baseline.
 /// The environment variable APPEL_RAY_ISA=sse2 forces the baseline for new scenes.
 enum class RayIsa { Sse2, Avx2 };
@@ -190,6 +195,10 @@ class RayScene {
   static bool CpuHasAvx2();
   /// Packets of rays the last IntersectBatch/OccludedBatch traced together (tests, benchmarks).
   int64_t LastBatchPackets() const { return lastPackets_; }
+  void SetLightGrid(LightGridUse use) { lightGrid_ = use; }
+  LightGridUse LightGridSetting() const { return lightGrid_; }
+  /// Whether the last OccludedBatch went through a light-space grid (tests, benchmarks).
+  bool LastBatchUsedLightGrid() const { return lastGrid_; }
 
   size_t TriangleCount() const { return triangleCount_; }
   size_t ReferenceCount() const { return tris_.size(); }
@@ -208,8 +217,12 @@ class RayScene {
   RayTraversal traversal_ = RayTraversal::Packet;
   double sceneDiag_ = 0;
   mutable int64_t lastPackets_ = 0;  // not thread-safe: for tests and benchmarks only
+  mutable bool lastGrid_ = false;
+  LightGridUse lightGrid_ = LightGridUse::Auto;
   RayIsa isa_ = RayIsa::Sse2;
   std::vector<TriangleRecord> tris_;   // leaf order
+  std::vector<TriangleRecord> prims_;  // input order, each triangle once (the light-space grid's list)
+  double maxAbs_ = 0;                  // the largest |coordinate| of a corner
   std::vector<Vector3> faceNormal_;
   size_t triangleCount_ = 0;
 };
