@@ -38,7 +38,7 @@ std::vector<Path> Paths() {
 struct Answers {
   std::vector<int32_t> face, tri, count;
   std::vector<double> t, point, pError;
-  std::vector<uint8_t> occluded, occludedTarget;
+  std::vector<uint8_t> occluded, occludedTarget, occludedGrid;  // occludedGrid: one direction, light grid
   int64_t packets = 0, shadowPackets = 0;  // traced together (packet path only)
 };
 
@@ -67,8 +67,16 @@ Answers Run(RayScene& s, const Path& path, const std::vector<double>& o, const s
     }
     ex[i] = hit ? a.face[i] : (exclude.empty() ? -1 : exclude[i]);
   }
+  s.SetLightGrid(LightGridUse::Off);  // the BVH
   s.OccludedBatch(so.data(), sd.data(), false, ex.data(), 1, a.pError.data(), n, 2, a.occluded.data());
   a.shadowPackets = s.LastBatchPackets();
+  EXPECT_FALSE(s.LastBatchUsedLightGrid());
+  // The same batch through the light-space grid (every direction the same).
+  a.occludedGrid.resize(n);
+  s.SetLightGrid(LightGridUse::Always);
+  s.OccludedBatch(so.data(), sd.data(), false, ex.data(), 1, a.pError.data(), n, 2, a.occludedGrid.data());
+  EXPECT_TRUE(s.LastBatchUsedLightGrid());
+  s.SetLightGrid(LightGridUse::Auto);
   s.OccludedBatch(so.data(), target.data(), true, ex.data(), 1, nullptr, n, 2, a.occludedTarget.data());
   return a;
 }
@@ -87,6 +95,7 @@ void ExpectAllPathsAgree(RayScene& s, const std::vector<double>& o, const std::v
     EXPECT_EQ(TileOrder(o.data(), d.data(), o.size() / 3).size(), o.size() / 3);
   }
   const Answers ref = Run(s, paths[0], o, d, {});
+  EXPECT_TRUE(SameBytes(ref.occludedGrid, ref.occluded)) << "light grid";
   int hits = 0;
   for (int32_t f : ref.face) hits += f >= 0;
   EXPECT_GT(hits, 0);
@@ -101,6 +110,7 @@ void ExpectAllPathsAgree(RayScene& s, const std::vector<double>& o, const std::v
     EXPECT_TRUE(SameBytes(a.count, ref.count)) << name;
     EXPECT_TRUE(SameBytes(a.occluded, ref.occluded)) << name;
     EXPECT_TRUE(SameBytes(a.occludedTarget, ref.occludedTarget)) << name;
+    EXPECT_TRUE(SameBytes(a.occludedGrid, ref.occluded)) << name << " (light grid)";
     if (paths[p].traversal != RayTraversal::Packet) {
       EXPECT_EQ(a.packets, 0) << name;
     }

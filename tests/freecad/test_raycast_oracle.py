@@ -1,7 +1,8 @@
 """Independent oracle: first-hit face ids on as1-oc-214.stp agree with embreex (float Embree 4, run in the
 bench venv as a subprocess) on >= 99.9% of spots away from edges, in an orthographic and a perspective view;
-and every ray path of ours (packets, 4-wide and binary BVH, AVX2 and SSE2 kernels) gives bit-identical first
-hits, points and shadow answers there (one as1 load for both)."""
+and every ray path of ours (packets, 4-wide and binary BVH, the light-space grid of shadow rays toward a
+distant light, AVX2 and SSE2 kernels) gives bit-identical first hits, points and shadow answers there (one
+as1 load for both)."""
 
 import os
 
@@ -101,13 +102,16 @@ def test_every_ray_path_gives_bit_identical_answers_on_as1(as1, view):
     rays.traversal, rays.isa = "binary", "sse2"
     ref = _answers(rays, o, d)
     assert ref[0].__ge__(0).mean() > 0.3 and ref[5].any() and not ref[5].all()
-    paths = [("wide", "sse2"), ("packet", "sse2"), ("packet", "avx2"), ("wide", "avx2"), ("binary", "avx2")]
-    for traversal, isa in paths:
-        rays.traversal = traversal
+    # (light grid "always": the shadow rays toward LIGHT through the light-space grid, not the BVH)
+    paths = [("wide", "sse2", "off"), ("packet", "sse2", "off"), ("packet", "avx2", "off"), ("wide", "avx2", "off"),
+             ("binary", "avx2", "off"), ("packet", "sse2", "always"), ("packet", "avx2", "always"),
+             ("binary", "avx2", "always")]
+    for traversal, isa, grid in paths:
+        rays.traversal, rays.light_grid = traversal, grid
         try:
             rays.isa = isa
         except ValueError:  # this CPU has no AVX2: only the baseline runs
             continue
         got = _answers(rays, o, d)
         for k, (a, b) in enumerate(zip(ref, got)):
-            assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), (traversal, isa, k)
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), (traversal, isa, grid, k)
