@@ -115,6 +115,7 @@ def bench_scene(name, scene, size, repeat):
         t, cpu, occ = best_of(lambda: rays.occluded(so, directions=sd, exclude=ex, threads=th), repeat)
         row[f"shadow_mrays_s_{th}t"] = len(so) / t / 1e6
         row[f"shadow_mrays_per_cpu_s_{th}t"] = len(so) / cpu / 1e6
+    row["shadow_light_grid"] = rays.used_light_grid
     row["shadow_rays"] = int(len(so))
     row["shadow_occluded_fraction"] = float(occ.mean())
     row["eye_scaling_2t"] = row["eye_mrays_s_2t"] / row["eye_mrays_s_1t"]

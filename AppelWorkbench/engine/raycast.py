@@ -85,6 +85,11 @@ class RayScene:
         self._core.light_grid = name
 
     @property
+    def used_light_grid(self):
+        """Whether the last occluded() call went through the light-space grid (tests, benchmarks)."""
+        return self._core.last_batch_used_light_grid
+
+    @property
     def isa(self):
         """Kernel instruction set: "avx2" where the CPU has it (default) or "sse2" (the baseline; also
         forced for new scenes by the environment variable APPEL_RAY_ISA=sse2); same answers."""
