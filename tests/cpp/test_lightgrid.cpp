@@ -195,6 +195,94 @@ std::vector<uint8_t> BruteForce(const RayScene& s, const Mesh& m, const std::vec
   return out;
 }
 
+/// The bench's first scene: four UV spheres (32 x 64) on a ground quad, 15,874 triangles (many at one
+/// far depth: the quad's two, each sphere's rings).
+Mesh SpheresMesh() {
+  Mesh m;
+  m.name = "spheres";
+  const int nLat = 32, nLon = 64;
+  int32_t face = 0;
+  for (const Point3 c : {Point3{-1.2, -1.2, 1}, Point3{1.2, -1.2, 1}, Point3{-1.2, 1.2, 1}, Point3{1.2, 1.2, 1}}) {
+    const int32_t base = static_cast<int32_t>(m.v.size() / 3);
+    for (int i = 0; i <= nLat; ++i)
+      for (int j = 0; j < nLon; ++j) {
+        const double th = M_PI * i / nLat, ph = 2 * M_PI * j / nLon;
+        m.v.insert(m.v.end(), {c.x + std::sin(th) * std::cos(ph), c.y + std::sin(th) * std::sin(ph), c.z + std::cos(th)});
+      }
+    auto id = [&](int i, int j) { return base + i * nLon + (j % nLon); };
+    for (int i = 0; i < nLat; ++i)
+      for (int j = 0; j < nLon; ++j) {
+        if (i > 0) m.t.insert(m.t.end(), {id(i, j), id(i + 1, j), id(i, j + 1)});
+        if (i + 1 < nLat) m.t.insert(m.t.end(), {id(i, j + 1), id(i + 1, j), id(i + 1, j + 1)});
+      }
+    m.f.resize(m.Triangles(), face++);
+  }
+  const int32_t base = static_cast<int32_t>(m.v.size() / 3);
+  m.v.insert(m.v.end(), {-4, -4, 0, 4, -4, 0, 4, 4, 0, -4, 4, 0});
+  m.t.insert(m.t.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+  m.f.resize(m.Triangles(), face);
+  return m;
+}
+
+/// Many random triangles, every third a long sliver across much of the scene (as1's planar faces cut
+/// into fans), coplanar runs at one height (equal far depths toward +z).
+Mesh SliverMesh() {
+  Mesh m;
+  m.name = "slivers";
+  std::mt19937_64 rng(1968214);
+  std::uniform_real_distribution<double> U(-6, 6), S(-1, 1);
+  for (int i = 0; i < 6000; ++i) {
+    const Point3 c{U(rng), U(rng), i % 7 == 0 ? 1.5 : 0.5 * U(rng)};
+    const double stretch = i % 3 == 0 ? 5 : 1;
+    for (int k = 0; k < 3; ++k)
+      m.v.insert(m.v.end(), {c.x + stretch * S(rng), c.y + S(rng) / stretch, i % 7 == 0 ? c.z : c.z + 0.3 * S(rng)});
+    m.t.insert(m.t.end(), {3 * i, 3 * i + 1, 3 * i + 2});
+    m.f.push_back(i / 3);
+  }
+  return m;
+}
+
+TEST(LightGrid, BuildsTheSameBytesOnAnyNumberOfThreads) {
+  // Fails on any difference between the one-thread grid and one built by 2, 3, 4 or 7 threads: the
+  // cells, every entry's bytes (box, far depth, triangle) and each cell's order; also a refused grid
+  // (too many entries a triangle) is refused on every count.
+  GridCube big(24);  // 6,912 triangles, faces along the axes: many equal far depths
+  int builtGrids = 0, refusedGrids = 0;
+  for (const Mesh& m : {SpheresMesh(), SliverMesh(), Mesh{big.v, big.t, big.f, "cube24"}}) {
+    const std::vector<TriangleRecord> tris = m.Records();
+    ASSERT_GE(tris.size(), 3 * LightGrid::kBuildTrianglesPerThread) << m.name << ": too few for 3 threads";
+    for (const Vector3& dir : Directions()) {
+      for (const double cells : {LightGrid::kCellsPerTriangle, 0.3, 4.0, 40.0}) {
+        const ShearedRay setup(Point3(0, 0, 0), dir);
+        LightGrid one;
+        const bool built = one.Build(setup, tris.data(), tris.size(), m.MaxAbs(), cells, 1);
+        ++(built ? builtGrids : refusedGrids);
+        for (const int threads : {2, 3, 4, 7}) {
+          SCOPED_TRACE(m.name + " dir (" + std::to_string(dir.x) + ", " + std::to_string(dir.y) + ", " +
+                       std::to_string(dir.z) + ") cells " + std::to_string(cells) + " threads " +
+                       std::to_string(threads));
+          LightGrid g;
+          ASSERT_EQ(g.Build(setup, tris.data(), tris.size(), m.MaxAbs(), cells, threads), built);
+          ASSERT_EQ(g.CellsX(), one.CellsX());
+          ASSERT_EQ(g.CellsY(), one.CellsY());
+          ASSERT_EQ(g.X0(), one.X0());
+          ASSERT_EQ(g.Y0(), one.Y0());
+          ASSERT_EQ(g.InvX(), one.InvX());
+          ASSERT_EQ(g.InvY(), one.InvY());
+          ASSERT_EQ(g.Reach(), one.Reach());
+          ASSERT_EQ(g.Starts(), one.Starts());
+          ASSERT_EQ(g.EntryCount(), one.EntryCount());
+          if (!built) continue;
+          ASSERT_GT(g.EntryCount(), tris.size() / 2);
+          EXPECT_EQ(std::memcmp(g.Entries(), one.Entries(), g.EntryCount() * sizeof(LightGridEntry)), 0);
+        }
+      }
+    }
+  }
+  EXPECT_GT(builtGrids, 0);
+  EXPECT_GT(refusedGrids, 0);  // at 40 cells a triangle the slivers pass 24 entries a triangle
+}
+
 TEST(LightGrid, ShadowBatchesAnswerAsTheBvhBitForBit) {
   // Rays starting on faces (own face excluded; with and without p_error; two excluded ids; none),
   // grazing shared edges and vertices and silhouettes, along axes (zero components) and from below,

@@ -3,7 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <limits>
+#include <memory>
+#include <mutex>
+#include <thread>
 
 namespace appel {
 namespace {
@@ -43,11 +47,38 @@ void StripRange(const Projected& p, double ya, double yb, double* xa, double* xb
   *xb = hi;
 }
 
+/// A barrier for the build's threads (C++17 has none): the last to arrive wakes the others. One
+/// thread: nothing to wait for.
+class Barrier {
+ public:
+  explicit Barrier(int n) : n_(n) {}
+  void Wait() {
+    if (n_ == 1) return;
+    std::unique_lock<std::mutex> lock(m_);
+    const uint64_t generation = generation_;
+    if (++arrived_ == n_) {
+      arrived_ = 0;
+      ++generation_;
+      cv_.notify_all();
+      return;
+    }
+    cv_.wait(lock, [&] { return generation_ != generation; });
+  }
+
+ private:
+  const int n_;
+  int arrived_ = 0;
+  uint64_t generation_ = 0;
+  std::mutex m_;
+  std::condition_variable cv_;
+};
+
 }  // namespace
 
 bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t nt, double maxAbs,
-                      double cellsPerTriangle) {
-  entries_.clear();
+                      double cellsPerTriangle, int threads) {
+  entries_.reset();
+  entryCount_ = 0;
   start_.clear();
   reach_ = -1;
   nx_ = ny_ = 1;
@@ -63,99 +94,178 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
   sy_ = ray.sy;
   negZ_ = D[kz_] < 0;
 
-  // Project every triangle: corners, box, far depth; the grid's extent.
-  std::vector<Projected> proj(nt);
-  double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};
-  for (size_t i = 0; i < nt; ++i) {
-    Projected& p = proj[i];
-    const Point3* corner[3] = {&tris[i].p0, &tris[i].p1, &tris[i].p2};
-    double far = -kInf;
-    for (int k = 0; k < 3; ++k) {
-      const double* c = reinterpret_cast<const double*>(corner[k]);
-      p.x[k] = ProjectX(c);
-      p.y[k] = ProjectY(c);
-      far = std::max(far, Depth(c));
-    }
-    p.lo[0] = std::min({p.x[0], p.x[1], p.x[2]});
-    p.hi[0] = std::max({p.x[0], p.x[1], p.x[2]});
-    p.lo[1] = std::min({p.y[0], p.y[1], p.y[2]});
-    p.hi[1] = std::max({p.y[0], p.y[1], p.y[2]});
-    p.far = FloatUp(far);
-    for (int a = 0; a < 2; ++a) {
-      lo[a] = std::min(lo[a], p.lo[a]);
-      hi[a] = std::max(hi[a], p.hi[a]);
-    }
-  }
-  const double extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
-  const double pad = 1e-12 * maxAbs + 1e-9 * extent + 1e-300;
-  for (Projected& p : proj)
-    for (int a = 0; a < 2; ++a) {
-      p.lo[a] -= pad;
-      p.hi[a] += pad;
-    }
-  x0_ = lo[0] - pad;
-  y0_ = lo[1] - pad;
-  const double w = hi[0] + pad - x0_, h = hi[1] + pad - y0_;
-  if (!(w > 0 && h > 0 && std::isfinite(w) && std::isfinite(h))) return false;
-
-  // Square cells, about cellsPerTriangle a triangle.
-  const double cell = std::sqrt(w * h / (cellsPerTriangle * static_cast<double>(nt)));
-  nx_ = static_cast<int32_t>(std::clamp(std::ceil(w / cell), 1.0, static_cast<double>(kMaxCellsPerAxis)));
-  ny_ = static_cast<int32_t>(std::clamp(std::ceil(h / cell), 1.0, static_cast<double>(kMaxCellsPerAxis)));
-  invX_ = nx_ / w;
-  invY_ = ny_ / h;
-  const double ch = h / ny_;
-
-  // Triangles farthest toward the light first (far as ordered bits, then the index), so every cell
-  // lists them in that order and a ray stops at the first entry no farther than its origin.
-  std::vector<uint64_t> order(nt);
-  for (size_t i = 0; i < nt; ++i) {
-    uint32_t b;
-    std::memcpy(&b, &proj[i].far, sizeof b);
-    const uint32_t key = (b & 0x80000000u) ? ~b : (b | 0x80000000u);  // increasing with far
-    order[i] = (static_cast<uint64_t>(~key) << 32) | static_cast<uint32_t>(i);
-  }
-  std::sort(order.begin(), order.end());
-
-  // (cell, triangle) pairs: per row of cells, the cells the triangle's part in the row (its strip
-  // widened by the pad) reaches, widened by twice the pad; then grouped by cell, keeping the order.
+  // The work in contiguous parts, one a thread (parts of the triangle list, then of the far-depth
+  // order), in phases with the serial steps between them on thread 0; every part's result lands where
+  // the one-thread build puts it, so the grid is the same bytes for any thread count. The arrays are
+  // allocated in the order the serial build had (the entries, then `made`, last): in another order
+  // the heap's top was trimmed and refaulted by 1.5 MB more each batch on spheres (+11 % page faults,
+  // ~0.5 ms of a 18 ms one-thread batch; Round 7).
+  const int T = static_cast<int>(std::clamp<size_t>(nt / kBuildTrianglesPerThread, 1, static_cast<size_t>(std::max(1, threads))));
+  auto part = [&](int t) { return nt * static_cast<size_t>(t) / static_cast<size_t>(T); };
   struct Pair { int32_t cell, tri; };
-  std::vector<Pair> pairs;
-  pairs.reserve(4 * nt);
+  struct Part {
+    double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};
+    std::vector<Pair> pairs;
+    std::vector<int32_t> fill;  // per cell: its count of pairs, then the first slot it fills
+    bool over = false;          // more pairs than the whole grid may have
+  };
+  std::vector<Part> parts(static_cast<size_t>(T));
+  std::unique_ptr<Projected[]> proj(new Projected[nt]);
+  std::vector<uint64_t> order(nt);
+  std::vector<LightGridEntry> made;
   const size_t maxPairs = kMaxEntriesPerTriangle * nt;
-  for (const uint64_t key : order) {
-    const int32_t i = static_cast<int32_t>(key & 0xffffffffu);
-    const Projected& p = proj[i];
-    const int32_t cx0 = CellX(p.lo[0]), cx1 = CellX(p.hi[0]), cy0 = CellY(p.lo[1]), cy1 = CellY(p.hi[1]);
-    for (int32_t cy = cy0; cy <= cy1; ++cy) {
-      int32_t a = cx0, b = cx1;
-      if (cy0 != cy1 && cx0 != cx1) {
-        double xa, xb;
-        StripRange(p, y0_ + cy * ch - pad, y0_ + (cy + 1) * ch + pad, &xa, &xb);
-        if (xa > xb) continue;  // the widened strip misses it: no ray of this row can hit it
-        a = std::max(a, CellX(xa - 2 * pad));
-        b = std::min(b, CellX(xb + 2 * pad));
+  double pad = 0, ch = 0;
+  bool ok = true;
+  Barrier barrier(T);
+
+  auto work = [&](int t) {
+    Part& mine = parts[static_cast<size_t>(t)];
+    // 1. Project the part's triangles: corners, box, far depth; its extent. Their keys, sorted:
+    // triangles farthest toward the light first (far as ordered bits, then the index), so every cell
+    // lists them in that order and a ray stops at the first entry no farther than its origin.
+    for (size_t i = part(t); i < part(t + 1); ++i) {
+      Projected& p = proj[i];
+      const Point3* corner[3] = {&tris[i].p0, &tris[i].p1, &tris[i].p2};
+      double far = -kInf;
+      for (int k = 0; k < 3; ++k) {
+        const double* c = reinterpret_cast<const double*>(corner[k]);
+        p.x[k] = ProjectX(c);
+        p.y[k] = ProjectY(c);
+        far = std::max(far, Depth(c));
       }
-      for (int32_t cx = a; cx <= b; ++cx) pairs.push_back({cy * nx_ + cx, i});
+      p.lo[0] = std::min({p.x[0], p.x[1], p.x[2]});
+      p.hi[0] = std::max({p.x[0], p.x[1], p.x[2]});
+      p.lo[1] = std::min({p.y[0], p.y[1], p.y[2]});
+      p.hi[1] = std::max({p.y[0], p.y[1], p.y[2]});
+      p.far = FloatUp(far);
+      for (int a = 0; a < 2; ++a) {
+        mine.lo[a] = std::min(mine.lo[a], p.lo[a]);
+        mine.hi[a] = std::max(mine.hi[a], p.hi[a]);
+      }
+      uint32_t b;
+      std::memcpy(&b, &p.far, sizeof b);
+      const uint32_t key = (b & 0x80000000u) ? ~b : (b | 0x80000000u);  // increasing with far
+      order[i] = (static_cast<uint64_t>(~key) << 32) | static_cast<uint32_t>(i);
     }
-    if (pairs.size() > maxPairs) {
-      nx_ = ny_ = 1;
-      return false;
+    std::sort(order.begin() + part(t), order.begin() + part(t + 1));
+    barrier.Wait();
+    if (t == 0) {
+      // The extent, the pad, the cells; the sorted parts merged (the keys are distinct: one order).
+      double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};
+      for (const Part& q : parts)
+        for (int a = 0; a < 2; ++a) {
+          lo[a] = std::min(lo[a], q.lo[a]);
+          hi[a] = std::max(hi[a], q.hi[a]);
+        }
+      const double extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+      pad = 1e-12 * maxAbs + 1e-9 * extent + 1e-300;
+      x0_ = lo[0] - pad;
+      y0_ = lo[1] - pad;
+      const double w = hi[0] + pad - x0_, h = hi[1] + pad - y0_;
+      ok = w > 0 && h > 0 && std::isfinite(w) && std::isfinite(h);
+      if (ok) {
+        // Square cells, about cellsPerTriangle a triangle.
+        const double cell = std::sqrt(w * h / (cellsPerTriangle * static_cast<double>(nt)));
+        nx_ = static_cast<int32_t>(std::clamp(std::ceil(w / cell), 1.0, static_cast<double>(kMaxCellsPerAxis)));
+        ny_ = static_cast<int32_t>(std::clamp(std::ceil(h / cell), 1.0, static_cast<double>(kMaxCellsPerAxis)));
+        invX_ = nx_ / w;
+        invY_ = ny_ / h;
+        ch = h / ny_;
+        for (int k = 1; k < T; ++k)
+          std::inplace_merge(order.begin(), order.begin() + part(k), order.begin() + part(k + 1));
+      }
     }
+    barrier.Wait();
+    if (!ok) return;
+    const size_t cells = static_cast<size_t>(nx_) * static_cast<size_t>(ny_);
+    // 2. The (cell, triangle) pairs of the part of the order: per row of cells, the cells the
+    // triangle's part in the row (its strip widened by the pad) reaches, widened by twice the pad;
+    // counted per cell.
+    mine.pairs.reserve(4 * (part(t + 1) - part(t)));
+    for (size_t k = part(t); k < part(t + 1); ++k) {
+      const int32_t i = static_cast<int32_t>(order[k] & 0xffffffffu);
+      const Projected& p = proj[i];
+      const int32_t cx0 = CellX(p.lo[0] - pad), cx1 = CellX(p.hi[0] + pad), cy0 = CellY(p.lo[1] - pad),
+                    cy1 = CellY(p.hi[1] + pad);
+      for (int32_t cy = cy0; cy <= cy1; ++cy) {
+        int32_t a = cx0, b = cx1;
+        if (cy0 != cy1 && cx0 != cx1) {
+          double xa, xb;
+          StripRange(p, y0_ + cy * ch - pad, y0_ + (cy + 1) * ch + pad, &xa, &xb);
+          if (xa > xb) continue;  // the widened strip misses it: no ray of this row can hit it
+          a = std::max(a, CellX(xa - 2 * pad));
+          b = std::min(b, CellX(xb + 2 * pad));
+        }
+        for (int32_t cx = a; cx <= b; ++cx) {
+          const int32_t c = cy * nx_ + cx;
+          mine.pairs.push_back({c, i});
+        }
+      }
+      if (mine.pairs.size() > maxPairs) {
+        mine.over = true;
+        break;
+      }
+    }
+    if (!mine.over) {
+      mine.fill.assign(cells, 0);
+      for (const Pair& q : mine.pairs) ++mine.fill[static_cast<size_t>(q.cell)];
+    }
+    barrier.Wait();
+    if (t == 0) {
+      // Too many entries (the one-thread build's check after every triangle, on the total: the
+      // count only grows); else each cell's slots, part 0's pairs first, then part 1's, ...
+      size_t total = 0;
+      for (const Part& q : parts) {
+        ok = ok && !q.over;
+        total += q.pairs.size();
+      }
+      ok = ok && total <= maxPairs;
+      if (ok) {
+        start_.resize(cells + 1);
+        int32_t next = 0;
+        for (size_t c = 0; c < cells; ++c) {
+          start_[c] = next;
+          for (Part& q : parts) {
+            const int32_t m = q.fill[c];
+            q.fill[c] = next;
+            next += m;
+          }
+        }
+        start_[cells] = next;
+        entries_.reset(new LightGridEntry[total]);
+        entryCount_ = total;
+        made.resize(nt);
+      }
+    }
+    barrier.Wait();
+    if (!ok) return;
+    // 3. The part's entries (boxes widened by the pad); then its pairs into their slots.
+    for (size_t i = part(t); i < part(t + 1); ++i) {
+      const Projected& p = proj[i];
+      made[i] = {{FloatDown(p.lo[0] - pad), FloatDown(p.lo[1] - pad), -FloatUp(p.hi[0] + pad), -FloatUp(p.hi[1] + pad)},
+                 p.far, static_cast<int32_t>(i)};
+    }
+    barrier.Wait();
+    LightGridEntry* entries = entries_.get();
+    for (const Pair& q : mine.pairs) entries[mine.fill[static_cast<size_t>(q.cell)]++] = made[static_cast<size_t>(q.tri)];
+  };
+
+  if (T == 1) {
+    work(0);
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(static_cast<size_t>(T - 1));
+    for (int t = 1; t < T; ++t) pool.emplace_back(work, t);
+    work(0);
+    for (std::thread& th : pool) th.join();
   }
-  const size_t cells = static_cast<size_t>(nx_) * static_cast<size_t>(ny_);
-  start_.assign(cells + 1, 0);
-  for (const Pair& q : pairs) ++start_[q.cell + 1];
-  for (size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
-  std::vector<int32_t> fill(start_.begin(), start_.end() - 1);
-  entries_.resize(pairs.size());
-  std::vector<LightGridEntry> made(nt);
-  for (size_t i = 0; i < nt; ++i) {
-    const Projected& p = proj[i];
-    made[i] = {{FloatDown(p.lo[0]), FloatDown(p.lo[1]), -FloatUp(p.hi[0]), -FloatUp(p.hi[1])}, p.far,
-               static_cast<int32_t>(i)};
+  if (!ok) {
+    start_.clear();
+    entries_.reset();
+    entryCount_ = 0;
+    nx_ = ny_ = 1;
+    return false;
   }
-  for (const Pair& q : pairs) entries_[fill[q.cell]++] = made[q.tri];
   reach_ = 2 * maxAbs;
   return true;
 }

@@ -363,7 +363,7 @@ void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, co
   if (!toTarget && n > 0 && gridWanted && SameDirections(d, n)) {
     const ShearedRay dir(Point3(0, 0, 0), Vector3(d[0], d[1], d[2]));
     appel::LightGrid grid;
-    if (grid.Build(dir, prims_.data(), prims_.size(), maxAbs_)) {
+    if (grid.Build(dir, prims_.data(), prims_.size(), maxAbs_, LightGrid::kCellsPerTriangle, threads)) {
       auto* gridRange = isa_ == RayIsa::Avx2 ? &avx2::OccludedGridRange : &sse2::OccludedGridRange;
       ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
         gridRange(trees, grid, prims_.data(), dir, o, d, exclude, excludeCols, pError, b, e, out);

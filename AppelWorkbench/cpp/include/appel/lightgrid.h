@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "appel/raycast.h"
@@ -61,8 +62,10 @@ class LightGrid {
   /// triangles tris[0..nt). maxAbs: the largest |coordinate| of the triangles. Returns false (the
   /// caller keeps the BVH) when the grid would be poor: a direction that is not finite or has no
   /// nonzero component, no triangles, or more than kMaxEntriesPerTriangle entries a triangle.
+  /// threads: up to this many threads build it (one a kBuildTrianglesPerThread triangles), each over
+  /// contiguous parts of the work; the grid is the same bytes for any count (test_lightgrid.cpp).
   bool Build(const ShearedRay& ray, const TriangleRecord* tris, size_t nt, double maxAbs,
-             double cellsPerTriangle = kCellsPerTriangle);
+             double cellsPerTriangle = kCellsPerTriangle, int threads = 1);
 
   /// Origin components within 2M (finite; the bound the padding assumes). Other rays take the BVH.
   bool Covers(const double* o) const {
@@ -85,17 +88,22 @@ class LightGrid {
   /// The cell of a projected point (clamped to the grid; monotone in x and y, so a point inside a box
   /// falls into one of the cells the box's corners fall into).
   int32_t Cell(double x, double y) const { return CellY(y) * nx_ + CellX(x); }
-  const LightGridEntry* Begin(int32_t cell) const { return entries_.data() + start_[cell]; }
-  const LightGridEntry* End(int32_t cell) const { return entries_.data() + start_[cell + 1]; }
+  const LightGridEntry* Begin(int32_t cell) const { return entries_.get() + start_[cell]; }
+  const LightGridEntry* End(int32_t cell) const { return entries_.get() + start_[cell + 1]; }
 
-  size_t EntryCount() const { return entries_.size(); }
+  size_t EntryCount() const { return entryCount_; }
+  /// Every cell's entries, cell after cell ([0, EntryCount())), and where each cell's begin
+  /// (CellsX() * CellsY() + 1 of them; empty when Build returned false).
+  const LightGridEntry* Entries() const { return entries_.get(); }
+  const std::vector<int32_t>& Starts() const { return start_; }
   int32_t CellsX() const { return nx_; }
   int32_t CellsY() const { return ny_; }
   /// Bytes the grid holds (cells and entries).
-  size_t Bytes() const { return entries_.size() * sizeof(LightGridEntry) + start_.size() * sizeof(int32_t); }
+  size_t Bytes() const { return entryCount_ * sizeof(LightGridEntry) + start_.size() * sizeof(int32_t); }
 
   static constexpr double kCellsPerTriangle = 1;  // tuned on the bench scenes (Round 6)
   static constexpr size_t kMaxEntriesPerTriangle = 24;
+  static constexpr size_t kBuildTrianglesPerThread = 1024;  // fewer: fewer build threads
 
  private:
   int32_t CellX(double x) const { return Clamp((x - x0_) * invX_, nx_); }
@@ -113,7 +121,8 @@ class LightGrid {
   double x0_ = 0, y0_ = 0, invX_ = 0, invY_ = 0;
   int32_t nx_ = 1, ny_ = 1;
   std::vector<int32_t> start_;  // cell c's entries: [start_[c], start_[c + 1])
-  std::vector<LightGridEntry> entries_;
+  std::unique_ptr<LightGridEntry[]> entries_;  // not zeroed first: every slot is written
+  size_t entryCount_ = 0;
 };
 
 }  // namespace appel
