@@ -62,22 +62,28 @@ Mesh SphereMesh() {
   return m;
 }
 
-/// Random triangles, some long slivers (as planar faces of CAD parts are cut), one face per three.
-Mesh SoupMesh() {
+/// Random triangles in a 12 x 12 x 6 box, one face per three; every stretchEvery-th a sliver
+/// stretched along x (as planar faces of CAD parts are cut); every flatEvery-th (0: none) flat at
+/// z = 1.5, so those have equal far depths toward +z.
+Mesh RandomMesh(const char* name, uint64_t seed, int count, int stretchEvery, double stretch, int flatEvery) {
   Mesh m;
-  m.name = "soup";
-  std::mt19937_64 rng(214);
+  m.name = name;
+  std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(-6, 6), S(-1, 1);
-  for (int i = 0; i < 900; ++i) {
-    const Point3 c{U(rng), U(rng), 0.5 * U(rng)};
-    const double stretch = i % 5 == 0 ? 8 : 1;
+  for (int i = 0; i < count; ++i) {
+    const bool flat = flatEvery > 0 && i % flatEvery == 0;
+    const Point3 c{U(rng), U(rng), flat ? 1.5 : 0.5 * U(rng)};
+    const double s = i % stretchEvery == 0 ? stretch : 1;
     for (int k = 0; k < 3; ++k)
-      m.v.insert(m.v.end(), {c.x + stretch * S(rng), c.y + S(rng) / stretch, c.z + 0.3 * S(rng)});
+      m.v.insert(m.v.end(), {c.x + s * S(rng), c.y + S(rng) / s, flat ? c.z : c.z + 0.3 * S(rng)});
     m.t.insert(m.t.end(), {3 * i, 3 * i + 1, 3 * i + 2});
     m.f.push_back(i / 3);
   }
   return m;
 }
+
+/// Random triangles, every fifth a long sliver.
+Mesh SoupMesh() { return RandomMesh("soup", 214, 900, 5, 8, 0); }
 
 std::vector<Vector3> Directions() {
   return {{0.35, -0.25, 0.9}, {0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {0, -1, 0}, {0.6, 0.8, 0},
@@ -226,21 +232,7 @@ Mesh SpheresMesh() {
 
 /// Many random triangles, every third a long sliver across much of the scene (as1's planar faces cut
 /// into fans), coplanar runs at one height (equal far depths toward +z).
-Mesh SliverMesh() {
-  Mesh m;
-  m.name = "slivers";
-  std::mt19937_64 rng(1968214);
-  std::uniform_real_distribution<double> U(-6, 6), S(-1, 1);
-  for (int i = 0; i < 6000; ++i) {
-    const Point3 c{U(rng), U(rng), i % 7 == 0 ? 1.5 : 0.5 * U(rng)};
-    const double stretch = i % 3 == 0 ? 5 : 1;
-    for (int k = 0; k < 3; ++k)
-      m.v.insert(m.v.end(), {c.x + stretch * S(rng), c.y + S(rng) / stretch, i % 7 == 0 ? c.z : c.z + 0.3 * S(rng)});
-    m.t.insert(m.t.end(), {3 * i, 3 * i + 1, 3 * i + 2});
-    m.f.push_back(i / 3);
-  }
-  return m;
-}
+Mesh SliverMesh() { return RandomMesh("slivers", 1968214, 6000, 3, 5, 7); }
 
 TEST(LightGrid, BuildsTheSameBytesOnAnyNumberOfThreads) {
   // Fails on any difference between the one-thread grid and one built by 2, 3, 4 or 7 threads: the
