@@ -152,9 +152,16 @@ TilePlan PlanTiles(const double* origins, const double* directions, size_t n);
 void WriteTileBands(const TilePlan& plan, size_t band0, size_t band1, int32_t* order);
 
 /// Memory for a batch's output arrays (malloc, or transparent huge pages for large ones; null when out
-/// of memory); release with FreeRayOutput.
+/// of memory); release with FreeRayOutput. Large buffers (4 MB and more) that are freed are kept, their
+/// pages marked free (MADV_FREE: the kernel takes them back when it needs memory), up to
+/// kRayOutputKeepBytes in all, the oldest released first; a later request of at most that size (and at
+/// least half of it) gets one back instead of fresh pages, which the kernel zeroes at first touch. The
+/// contents of a buffer are undefined (the batches write every element).
 void* AllocateRayOutput(size_t bytes);
 void FreeRayOutput(void* p);
+constexpr size_t kRayOutputKeepBytes = size_t{128} << 20;  // one 1M-ray eye batch's outputs are 68 MB
+/// The bytes of freed large buffers kept now (tests).
+size_t KeptRayOutputBytes();
 
 /// The scene for ray queries: triangles with face ids, the BVH, and one unit normal per face.
 class RayScene {
