@@ -964,6 +964,30 @@ APPEL_RAY_INLINE int PacketIndices(const int32_t* order, int64_t i0, int64_t end
   return n;
 }
 
+/// The output lines of the packet starting at j0 fetched for writing ahead of its stores (a 1M-ray batch
+/// writes 64 MB of answers, lines not in any cache). Its rays come as runs of four consecutive indices
+/// (the rows of a 4 x 4 tile; in the given order, the whole packet): each run's first and last element
+/// of every array, and the middle of the 96-byte point and error runs.
+APPEL_RAY_INLINE void PrefetchFirstHits(const int32_t* order, int64_t j0, int64_t end, const int32_t* face,
+                                        const int32_t* tri, const double* t, const double* point,
+                                        const double* pError) {
+  const int64_t m = std::min<int64_t>(kPacket, end - j0);
+  for (int64_t r = 0; r < m; r += 4) {
+    const int64_t last = std::min<int64_t>(r + 3, m - 1);
+    const int64_t a = order ? order[j0 + r] : j0 + r, z = order ? order[j0 + last] : j0 + last;
+    __builtin_prefetch(face + a, 1);
+    __builtin_prefetch(tri + a, 1);
+    __builtin_prefetch(t + a, 1);
+    __builtin_prefetch(t + z, 1);
+    __builtin_prefetch(point + 3 * a, 1);
+    __builtin_prefetch(point + 3 * a + 6, 1);
+    __builtin_prefetch(point + 3 * z + 2, 1);
+    __builtin_prefetch(pError + 3 * a, 1);
+    __builtin_prefetch(pError + 3 * a + 6, 1);
+    __builtin_prefetch(pError + 3 * z + 2, 1);
+  }
+}
+
 /// Rays order[begin..end) (order null: begin..end), answers stored at each ray's own index. Returns the
 /// number of packets traced together (the rest went ray by ray).
 APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,
@@ -984,6 +1008,7 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
       for (int k = 0; k < 4; ++k) P.tMax[g + k] = tMax ? tMax[index[g + k]] : kInf;
     }
     for (int r = 0; r < n; ++r) visit[r].Reset(trees.tris);
+    if (i0 + kPacket < end) PrefetchFirstHits(order, i0 + kPacket, end, face, tri, t, point, pError);
     packets += TraceRays<true>(trees, P, n, visit);
     for (int r = 0; r < n; ++r) StoreFirstHit(trees, visit[r], index[r], face, tri, t, point, pError);
   }
