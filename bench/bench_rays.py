@@ -155,7 +155,7 @@ def main(argv=None):
         "what": "ray engine (double, watertight, SAH BVH collapsed to 4-wide, packets of 16 coherent rays in 4 x 4 "
                 "tiles of the roster's rows, incoherent ones as halves and quads, per-ray setup four rays at a time, "
                 "AVX2 kernels with SSE2 fallback, std::threads; shadow rays toward the distant light through a "
-                "light-space grid built in the call) vs embreex 4 (float, "
+                "light-space grid built in the call; freed output buffers kept for the next batch) vs embreex 4 (float, "
                 "rtcIntersect1 from Python) on the same rays, same run; both time only the batch call",
         "when_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
