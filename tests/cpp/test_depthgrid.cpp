@@ -77,4 +77,73 @@ TEST(DepthGrid, ReportsEveryTriangleTheSegmentMeetsWithinTheWindow) {
   EXPECT_GT(required, 300);  // the window catches a fair number of triangles
 }
 
+TEST(DepthGrid, ReportsEachTriangleOnceFromItsMostCrowdedCell) {
+  // A fan of 600 slivers through one small region (the most crowded cell holds hundreds of entries,
+  // the buffer VisitSegment collects a cell's window into is sized by it) beside 200 small scattered
+  // triangles; queries through the fan and around it: every triangle the segment meets within the
+  // window is reported, none twice, and a repeated query reports the same items in the same order.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 10.0), w(-1.0, 1.0);
+  std::vector<Point3> sv;
+  std::vector<std::array<int32_t, 3>> tri;
+  std::vector<std::array<double, 5>> plane;
+  std::vector<int32_t> ids;
+  auto add = [&](Point3 p0, Point3 p1, Point3 p2) {
+    const double area = (p1.x - p0.x) * (p2.y - p0.y) - (p1.y - p0.y) * (p2.x - p0.x);
+    if (area == 0) return;
+    if (area < 0) std::swap(p1, p2);
+    const int32_t b = static_cast<int32_t>(sv.size());
+    sv.push_back(p0); sv.push_back(p1); sv.push_back(p2);
+    tri.push_back({b, b + 1, b + 2});
+    const Vector3 n = Cross(p1 - p0, p2 - p0);
+    plane.push_back({n.x, n.y, n.z, Dot(n, p0 - Point3()), std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z)});
+    ids.push_back(static_cast<int32_t>(tri.size() - 1));
+  };
+  for (int i = 0; i < 600; ++i) {
+    const double ang = 3.14159 * i / 600, c = std::cos(ang), s = std::sin(ang);
+    const Point3 mid(5 + 0.05 * w(rng), 5 + 0.05 * w(rng), w(rng));
+    add(mid + Vector3(-4 * c, -4 * s, w(rng) * 3), mid + Vector3(4 * c, 4 * s, w(rng) * 3), mid + Vector3(-0.02 * s, 0.02 * c, w(rng)));
+  }
+  for (int i = 0; i < 200; ++i) {
+    const Point3 p0(u(rng), u(rng), w(rng) * 3);
+    add(p0, p0 + Vector3(0.3 * w(rng), 0.3 * w(rng), w(rng)), p0 + Vector3(0.3 * w(rng), 0.3 * w(rng), w(rng)));
+  }
+  DepthGrid g;
+  g.Build(sv, tri, ids, plane, 1e-9, 1e-9, 1.0);
+  std::vector<int> count(ids.size());
+  std::vector<uint32_t> first, second;
+  int required = 0;
+  for (int q = 0; q < 200; ++q) {
+    const Point3 a = (q % 2 == 0) ? Point3(5 + w(rng), 5 + w(rng), w(rng)) : Point3(u(rng), u(rng), w(rng) * 3);
+    const Point3 b = (q % 3 == 0) ? Point3(u(rng), u(rng), w(rng) * 3) : a + Vector3(0.5 * w(rng), 0.5 * w(rng), w(rng));
+    const double below = -0.3, above = 0.3;
+    std::fill(count.begin(), count.end(), 0);
+    first.clear(); second.clear();
+    g.Begin();
+    g.VisitSegment(a, b, 1e-9, below, above, [&](uint32_t k) { ++count[k]; first.push_back(k); });
+    g.Begin();
+    g.VisitSegment(a, b, 1e-9, below, above, [&](uint32_t k) { second.push_back(k); });
+    ASSERT_EQ(first, second) << "query " << q;
+    for (size_t k = 0; k < ids.size(); ++k) {
+      ASSERT_LE(count[k], 1) << "query " << q << " triangle " << k;
+      const auto& t = tri[ids[k]];
+      const Point3 &p0 = sv[t[0]], &p1 = sv[t[1]], &p2 = sv[t[2]];
+      const auto& pl = plane[ids[k]];
+      bool need = false;
+      for (int i = 0; i <= 400 && !need; ++i) {
+        const Point3 p = a + (b - a) * (i / 400.0);
+        auto side = [&](const Point3& u0, const Point3& u1) { return (u1.x - u0.x) * (p.y - u0.y) - (u1.y - u0.y) * (p.x - u0.x); };
+        if (side(p0, p1) < 0 || side(p1, p2) < 0 || side(p2, p0) < 0) continue;
+        const double zt = (pl[3] - pl[0] * p.x - pl[1] * p.y) / pl[2];
+        need = zt >= p.z + below && zt <= p.z + above;
+      }
+      required += need;
+      if (need) {
+        ASSERT_EQ(count[k], 1) << "query " << q << " triangle " << k;
+      }
+    }
+  }
+  EXPECT_GT(required, 2000);  // the fan's slivers meet most queries through it
+}
+
 }  // namespace

@@ -322,6 +322,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
     cbox.push_back(b2);
   }
   contourGrid_.Build(cbox, 0.25);
+  contourCand_.resize(cbox.size());
   contourBox_.swap(cbox);
   Box2 all;
   double zlo = 1e300, zhi = -1e300;
@@ -397,6 +398,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   // and the search for surfaces within the depth tolerance of a line all query it.
   hidingGrid_.Build(sv_, tri_, hidingIds_, plane_, 1e-9 * (sceneSize_ + coordMax_), 1e-9 * sceneSize_, 1.0);
   hiding_rec_.resize(hidingIds_.size());
+  tolCand_.resize(hidingIds_.size());
   for (size_t k = 0; k < hidingIds_.size(); ++k) {
     const int32_t t = hidingIds_[k];
     const std::array<double, 5>& pl = plane_[t];
@@ -682,7 +684,7 @@ bool ViewMesh::LeavesOutside(int32_t t, const Point3& p, const Point3& q) const 
   const std::array<int32_t, 3>& v = tri_[t];
   for (int k = 0; k < 3; ++k) {
     const Point3& c = sv_[v[k]];
-    if (c.x != p.x || c.y != p.y) continue;
+    if ((c.x != p.x) | (c.y != p.y)) continue;
     // Counter-clockwise: inside is left of c -> next and left of prev -> c. q strictly right of
     // either edge line (which passes exactly through p): the clip finds the crossing at p itself.
     const Point3 &next = sv_[v[(k + 1) % 3]], &prev = sv_[v[(k + 2) % 3]];
@@ -733,24 +735,35 @@ int ViewMesh::ToleranceEvents(const Point3& a, const Point3& b, const int32_t* e
   // line's own ends, which decides most), the near and excluded tests after.
   const double endMargin = m + 1e-14 * (coordMax_ + depthTol_);
   const double az = a.z + depthTol_, bz = b.z + depthTol_;
+  // In three passes, each candidate's order kept: the grid's candidates collected; the box and the plane
+  // at the line's own ends (no clip), which decide most, evaluated and kept without a branch (which
+  // fails first, and whether it passes, follow no pattern a predictor learns); the rest on what is left.
+  uint32_t* const cand = tolCand_.data();  // sized for every hiding triangle (the grid reports each once)
+  size_t nc = 0;
   hidingGrid_.Begin();
-  hidingGrid_.VisitSegment(a, b, m, depthTol_ - m, depthTol_ + m, [&](uint32_t k) {
+  hidingGrid_.VisitSegment(a, b, m, depthTol_ - m, depthTol_ + m, [&](uint32_t k) { cand[nc++] = k; });
+  size_t nk = 0;
+  for (size_t i = 0; i < nc; ++i) {
+    const uint32_t k = cand[i];
     const HidingRecord& h = hiding_rec_[k];
-    if (!h.box.Overlaps(lineBox)) return;
-    {
-      // The plane at the line's own ends (no clip): most candidates are decided there.
-      const double M = h.pl[4] * endMargin;
-      const double g0 = h.pl[0] * a.x + h.pl[1] * a.y + h.pl[2] * az - h.pl[3];
-      const double g1 = h.pl[0] * b.x + h.pl[1] * b.y + h.pl[2] * bz - h.pl[3];
-      if ((g0 > M && g1 > M) || (g0 < -M && g1 < -M)) return;
-    }
+    const Box2& bx = h.box;
+    const bool overlaps = (bx.x0 <= lineBox.x1) & (lineBox.x0 <= bx.x1) & (bx.y0 <= lineBox.y1) & (lineBox.y0 <= bx.y1);
+    const double M = h.pl[4] * endMargin;
+    const double g0 = h.pl[0] * a.x + h.pl[1] * a.y + h.pl[2] * az - h.pl[3];
+    const double g1 = h.pl[0] * b.x + h.pl[1] * b.y + h.pl[2] * bz - h.pl[3];
+    const bool oneSide = ((g0 > M) & (g1 > M)) | ((g0 < -M) & (g1 < -M));
+    cand[nk] = k;
+    nk += static_cast<size_t>(overlaps & !oneSide);
+  }
+  for (size_t i = 0; i < nk; ++i) {
+    const HidingRecord& h = hiding_rec_[cand[i]];
     const int32_t t = h.t;
-    if (IsNear(t) || Excluded(h.face, exclude, nExclude)) return;
+    if (IsNear(t) || Excluded(h.face, exclude, nExclude)) continue;
     // Float pre-filter (conservative): the plane's side of the lifted line over the part of the
     // line inside the triangle's box: no event unless the line comes within it there.
-    if (PlaneSide(t, a, b, depthTol_, invDx, invDy) != kPlaneUnknown) return;
+    if (PlaneSide(t, a, b, depthTol_, invDx, invDy) != kPlaneUnknown) continue;
     double lo = 0, hi = 1, z0, z1;
-    if (!ClipWithDepth(t, a, b, &lo, &hi, &z0, &z1, true)) return;
+    if (!ClipWithDepth(t, a, b, &lo, &hi, &z0, &z1, true)) continue;
     const double d0 = z0 - (a.z + lo * d.z) - depthTol_, d1 = z1 - (a.z + hi * d.z) - depthTol_;
     if ((d0 > 0) != (d1 > 0)) {
       ++events;
@@ -758,7 +771,7 @@ int ViewMesh::ToleranceEvents(const Point3& a, const Point3& b, const int32_t* e
       near_.push_back(t);
       tolClip_.push_back({lo, hi, z0, z1});
     }
-  });
+  }
   return events;
 }
 
@@ -812,22 +825,36 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
     }
     if (weight != 0) events.push_back({t, -oa * weight});
   };
-  contourGrid_.Begin();
-  contourGrid_.VisitSegment(a.x, a.y, b.x, b.y, 1e-9 * sceneSize_, [&](uint32_t ci) {
-    const Box2& cb = contourBox_[ci];
-    if (cb.x1 < q.x0 || cb.x0 > q.x1 || cb.y1 < q.y0 || cb.y0 > q.y1) return;
-    const ContourEdge& c = contours_[ci];
-    if (c.v0 == va || c.v1 == va || c.v0 == vb || c.v1 == vb) return;  // all its triangles are near
-    crossing(c.v0, c.v1, contourTri_.data() + c.triBegin, c.triEnd - c.triBegin, contourSide_.data() + c.triBegin);
-  });
+  // Collected in the grid's order, the box and end-vertex tests (a contour at the line's end has all its
+  // triangles near) kept without a branch, then the crossings of those left, in that order.
+  {
+    uint32_t* const cc = contourCand_.data();  // sized for every contour (the grid reports each once)
+    size_t nc = 0;
+    contourGrid_.Begin();
+    contourGrid_.VisitSegment(a.x, a.y, b.x, b.y, 1e-9 * sceneSize_, [&](uint32_t ci) { cc[nc++] = ci; });
+    size_t nk = 0;
+    for (size_t i = 0; i < nc; ++i) {
+      const uint32_t ci = cc[i];
+      const Box2& cb = contourBox_[ci];
+      const ContourEdge& c = contours_[ci];
+      const bool off = (cb.x1 < q.x0) | (cb.x0 > q.x1) | (cb.y1 < q.y0) | (cb.y0 > q.y1) | (c.v0 == va) | (c.v1 == va) |
+                       (c.v0 == vb) | (c.v1 == vb);
+      cc[nk] = ci;
+      nk += static_cast<size_t>(!off);
+    }
+    for (size_t i = 0; i < nk; ++i) {
+      const ContourEdge& c = contours_[cc[i]];
+      crossing(c.v0, c.v1, contourTri_.data() + c.triBegin, c.triEnd - c.triBegin, contourSide_.data() + c.triBegin);
+    }
+  }
   // Edges of near triangles that are not contours: where a near triangle meets a far one, the far
   // one's count changes there although the edge's hiding triangles cancel.
   nearEdges_.clear();
   for (int32_t t : near_) {
     const std::array<int32_t, 3>& tv = tri_[t];
-    const bool end[3] = {tv[0] == va || tv[0] == vb, tv[1] == va || tv[1] == vb, tv[2] == va || tv[2] == vb};
+    const int end[3] = {(tv[0] == va) | (tv[0] == vb), (tv[1] == va) | (tv[1] == vb), (tv[2] == va) | (tv[2] == vb)};
     for (int j = 0; j < 3; ++j) {
-      if (end[j] || end[(j + 1) % 3]) continue;  // an edge at the line's end meets it only there
+      if (end[j] | end[(j + 1) % 3]) continue;  // an edge at the line's end meets it only there
       const int32_t u = std::min(tv[j], tv[(j + 1) % 3]), w = std::max(tv[j], tv[(j + 1) % 3]);
       const int64_t e = triEdge_[t][j];
       if (e < 0 || edgeContour_[e]) continue;

@@ -52,6 +52,9 @@ class DepthGrid {
     entries_.resize(raw.size());
     std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
     for (const auto& r : raw) entries_[fill[r.first]++] = r.second;
+    uint32_t most = 0;
+    for (size_t c = 0; c + 1 < start_.size(); ++c) most = std::max(most, start_[c + 1] - start_[c]);
+    pass_.resize(most);
     // Each cell's entries stay in item order (a cell holds ~10; sorting them by depth to stop a scan
     // early cost more than the scan it saved: the windows of steep triangles overlap).
   }
@@ -73,10 +76,17 @@ class DepthGrid {
       const double zl = std::min(za, zb) + zBelow, zh = std::max(za, zb) + zAbove;
       const Entry* e0 = entries_.data() + start_[cell];
       const Entry* e1 = entries_.data() + start_[cell + 1];
+      // The window test without a branch (a fifth to a half of the entries pass, in no order a
+      // predictor learns): the items that pass, in entry order, first; then the stamp and the callback.
+      uint32_t* const pass = pass_.data();
+      size_t np = 0;
       for (const Entry* ep = e0; ep < e1; ++ep) {
-        const Entry& e = *ep;
-        if (e.zlo > zh || e.zhi < zl) continue;
-        if (stamp_[e.item] != epoch_) { stamp_[e.item] = epoch_; f(e.item); }
+        pass[np] = ep->item;
+        np += static_cast<size_t>(!(ep->zlo > zh) & !(ep->zhi < zl));
+      }
+      for (size_t i = 0; i < np; ++i) {
+        const uint32_t item = pass[i];
+        if (stamp_[item] != epoch_) { stamp_[item] = epoch_; f(item); }
       }
     });
   }
@@ -95,15 +105,16 @@ class DepthGrid {
  private:
   // Outward rounding to float: one step of the float grid away where the nearest float is inside
   // (a relative step of 2^-23 plus the smallest normal covers it, infinities stay).
+  // Both values computed and one selected (no branch: which way the nearest float rounds is random).
   static float Down(double v) {
-    float f = static_cast<float>(v);
-    if (static_cast<double>(f) > v) f = static_cast<float>(static_cast<double>(f) - std::fabs(static_cast<double>(f)) * 0x1p-22 - 0x1p-126);
-    return f;
+    const float f = static_cast<float>(v);
+    const float g = static_cast<float>(static_cast<double>(f) - std::fabs(static_cast<double>(f)) * 0x1p-22 - 0x1p-126);
+    return static_cast<double>(f) > v ? g : f;
   }
   static float Up(double v) {
-    float f = static_cast<float>(v);
-    if (static_cast<double>(f) < v) f = static_cast<float>(static_cast<double>(f) + std::fabs(static_cast<double>(f)) * 0x1p-22 + 0x1p-126);
-    return f;
+    const float f = static_cast<float>(v);
+    const float g = static_cast<float>(static_cast<double>(f) + std::fabs(static_cast<double>(f)) * 0x1p-22 + 0x1p-126);
+    return static_cast<double>(f) < v ? g : f;
   }
   /// put(cell, zlo, zhi) for every cell the triangle may overlap (conservative: row by row, the
   /// triangle's x-range within the row's band, widened by pad), with its depth range over that
@@ -173,6 +184,7 @@ class DepthGrid {
   GridFrame g_;
   std::vector<uint32_t> start_, stamp_;
   std::vector<Entry> entries_;
+  std::vector<uint32_t> pass_;  // VisitSegment's items passing a cell's depth window (the largest cell's size)
   uint32_t epoch_ = 0;
 };
 

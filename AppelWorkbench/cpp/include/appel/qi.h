@@ -275,6 +275,9 @@ class ViewMesh {
   };
   std::vector<TolClip> tolClip_;
   std::vector<QiEvent> walkEvents_, sweepEvents_;  // reused by WalkLine and Sweep
+  /// A walk's candidates from the depth grid (indices into hidingIds_) and from the contour grid, one
+  /// slot per item (each grid reports an item once a query).
+  std::vector<uint32_t> tolCand_, contourCand_;
   double depthTol_ = 0, sceneSize_ = 0;
 };
 
