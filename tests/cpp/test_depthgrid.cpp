@@ -146,4 +146,29 @@ TEST(DepthGrid, ReportsEachTriangleOnceFromItsMostCrowdedCell) {
   EXPECT_GT(required, 2000);  // the fan's slivers meet most queries through it
 }
 
+TEST(DepthGrid, RoundsEachEntrysDepthOutwardToFloat) {
+  // A flat triangle at a depth no float represents, once where the nearest float is above it (0.3) and
+  // once below (0.7), queried with no margin by windows that end or start exactly at that depth: the
+  // entry's range, rounded to floats, must still reach it (rounded to nearest it misses one of them).
+  for (const double zt : {0.3, 0.7}) {
+    ASSERT_NE(static_cast<double>(static_cast<float>(zt)), zt);
+    const std::vector<Point3> sv = {Point3(0, 0, zt), Point3(4, 0, zt), Point3(0, 4, zt)};
+    const std::vector<std::array<int32_t, 3>> tri = {{0, 1, 2}};
+    const Vector3 n = Cross(sv[1] - sv[0], sv[2] - sv[0]);
+    const std::vector<std::array<double, 5>> plane = {{n.x, n.y, n.z, Dot(n, sv[0] - Point3()), std::fabs(n.z)}};
+    DepthGrid g;
+    g.Build(sv, tri, {0}, plane, 0.0, 1e-9, 1.0);
+    const Point3 a(0.5, 0.5, zt), b(1.5, 1.0, zt);
+    int below = 0, above = 0, point = 0;
+    g.Begin();
+    g.VisitSegment(a, b, 1e-9, -1e-3, 0.0, [&](uint32_t) { ++below; });  // window [zt - 1e-3, zt]: needs zlo <= zt
+    g.Begin();
+    g.VisitSegment(a, b, 1e-9, 0.0, 1e-3, [&](uint32_t) { ++above; });   // window [zt, zt + 1e-3]: needs zhi >= zt
+    g.VisitPoint(1.0, 1.0, zt, [&](uint32_t) { ++point; });                // reaches depth zt: needs zhi >= zt
+    EXPECT_EQ(below, 1) << zt;
+    EXPECT_EQ(above, 1) << zt;
+    EXPECT_EQ(point, 1) << zt;
+  }
+}
+
 }  // namespace
