@@ -21,10 +21,11 @@ option(APPEL_FUZZ "Build libFuzzer targets (clang only)" OFF)
 if(APPEL_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g)
   add_link_options(-fsanitize=address,undefined)
-  # clang with UBSan spends over ten minutes on the ray kernel's four-wide templates in raycast.cpp
-  # (ASan alone: under two). The fuzzer keeps ASan and coverage there; UBSan still runs over
-  # raycast.cpp in `make test-sanitize` (gcc, every C++ test and the Python suite).
-  set_source_files_properties(${CMAKE_SOURCE_DIR}/AppelWorkbench/cpp/src/raycast.cpp
+  # clang with UBSan spends over ten minutes on the ray kernel's four-wide templates
+  # (raycast_kernel_*.cpp; ASan alone: under two). The fuzzer keeps ASan and coverage there; UBSan
+  # still runs over them in `make test-sanitize` (gcc, every C++ test and the Python suite).
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/AppelWorkbench/cpp/src/raycast_kernel_sse2.cpp
+                              ${CMAKE_SOURCE_DIR}/AppelWorkbench/cpp/src/raycast_kernel_avx2.cpp
                               PROPERTIES COMPILE_OPTIONS "-fno-sanitize=undefined")
 endif()
 if(APPEL_SANITIZE)

@@ -1,8 +1,6 @@
 // Watertight ray casting in double precision: first-hit, any-hit (shadow) and hit-count queries over the BVH.
 #include "appel/raycast.h"
 
-#include <immintrin.h>
-
 #include <algorithm>
 #include <atomic>
 #include <cstddef>
@@ -20,43 +18,25 @@ namespace appel {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kMaxStack = 256;
 constexpr double kSplitFraction = 32;  // references no longer than 1/32 of the scene diagonal
 
 }  // namespace
 }  // namespace appel
 
-#pragma GCC diagnostic ignored "-Wpsabi"  // 32-byte vectors stay inside the always-inlined kernels
-// The kernels, once for the x86-64 baseline (SSE2) and once for AVX2 (chosen at run time).
+// The kernels' entry points, defined once for the x86-64 baseline (raycast_kernel_sse2.cpp) and once
+// for AVX2 (raycast_kernel_avx2.cpp), chosen at run time.
 #define APPEL_RAY_ISA sse2
 #define APPEL_RAY_TARGET
-#include "raycast_kernel.h"
-#include "raycast_lightgrid.h"
+#include "raycast_entry.h"
 #undef APPEL_RAY_ISA
 #undef APPEL_RAY_TARGET
 #define APPEL_RAY_ISA avx2
 #define APPEL_RAY_TARGET __attribute__((target("avx2")))
-#define APPEL_RAY_AVX2
-#include "raycast_kernel.h"
-#include "raycast_lightgrid.h"
+#include "raycast_entry.h"
 #undef APPEL_RAY_ISA
 #undef APPEL_RAY_TARGET
-#undef APPEL_RAY_AVX2
 
 namespace appel {
-
-bool IntersectTriangle(const ShearedRay& r, const Point3& p0, const Point3& p1, const Point3& p2, double tMax,
-                       RayHit* hit) {
-  return sse2::HitTriangle(r, p0, p1, p2, tMax, hit);
-}
-
-Vector3 HitPointError(const TriangleRecord& tri, double b0, double b1, double b2) {
-  return sse2::PointError(tri, b0, b1, b2);
-}
-
-Point3 OffsetRayOrigin(const Point3& p, const Vector3& pError, const Vector3& n, const Vector3& w) {
-  return sse2::OffsetOrigin(p, pError, n, w);
-}
 
 void ShearRays(const double* origins, const double* directions, size_t n, RayIsa isa, ShearedRay* out) {
   if (isa == RayIsa::Avx2 && RayScene::CpuHasAvx2()) avx2::ShearRaysRange(origins, directions, n, out);

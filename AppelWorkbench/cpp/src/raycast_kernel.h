@@ -1,4 +1,4 @@
-// Ray kernels compiled once per instruction set (raycast.cpp includes this file for SSE2 and for AVX2): the watertight triangle test, the hit rules and the BVH traversals.
+// Ray kernels compiled once per instruction set (raycast_kernel_sse2.cpp and raycast_kernel_avx2.cpp include this file, each once): the watertight triangle test, the hit rules and the BVH traversals.
 // Before including: APPEL_RAY_ISA names the namespace, APPEL_RAY_TARGET is the function attribute
 // (empty for the baseline, __attribute__((target("avx2"))) for AVX2). The arithmetic is the same
 // IEEE double arithmetic in both (no FMA, -ffp-contract=off), so both give bit-identical answers.
