@@ -41,11 +41,15 @@ test: build test-cpp test-engine test-freecad
 test-cpp: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
+# The Python tiers on $(JOBS) pytest-xdist workers, each test file on one worker (its module fixtures,
+# e.g. a loaded STEP model, built once); JOBS=1 runs them in this process.
+PYTEST_JOBS := $(if $(filter 1,$(JOBS)),-p no:xdist,-n $(JOBS) --dist loadfile)
+
 test-engine: build
-	$(VPY) -m pytest -q $(wildcard tests/engine tests/output)
+	$(VPY) -m pytest -q $(PYTEST_JOBS) $(wildcard tests/engine tests/output)
 
 test-freecad: build
-	$(VPY) -m pytest -q tests/freecad
+	$(VPY) -m pytest -q $(PYTEST_JOBS) tests/freecad
 
 # ASan + UBSan: the C++ tests, then the corpus through the sanitized module. The module is loaded into
 # the ordinary python with the ASan runtime preloaded (it must come first); leak checks are off

@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages the workbench needs (as root), or prints the one command to run.
 set -euo pipefail
 PKGS=(freecad openscad python3-dev python3-venv python3-numpy python3-serial python3-pytest
-      python3-hypothesis libgtest-dev libgmp-dev cmake g++ make poppler-utils xvfb xauth
+      python3-hypothesis python3-pytest-xdist libgtest-dev libgmp-dev cmake g++ make poppler-utils xvfb xauth
       clang libclang-rt-14-dev libomp-14-dev)   # clang + libFuzzer + its OpenMP: make fuzz
 missing=()
 for p in "${PKGS[@]}"; do
