@@ -9,20 +9,17 @@ using namespace appel;
 
 namespace {
 
-TEST(DepthGrid, ReportsEveryTriangleTheSegmentMeetsWithinTheWindow) {
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> u(0.0, 10.0), w(-1.0, 1.0);
+/// Triangles for the grid (counter-clockwise in xy; zero-area ones dropped) with the plane records the
+/// walk gives it, and the brute-force answers the grid's reports are checked against.
+struct Soup {
   std::vector<Point3> sv;
   std::vector<std::array<int32_t, 3>> tri;
   std::vector<std::array<double, 5>> plane;
   std::vector<int32_t> ids;
-  for (int i = 0; i < 400; ++i) {
-    // Large and small, flat and steep triangles, counter-clockwise in xy.
-    const double sz = (i % 5 == 0) ? 8.0 : 1.0;
-    Point3 p0(u(rng), u(rng), w(rng) * 5), p1 = p0 + Vector3(sz * w(rng), sz * w(rng), w(rng) * (i % 3 == 0 ? 50 : 2)),
-                                         p2 = p0 + Vector3(sz * w(rng), sz * w(rng), w(rng) * 2);
+
+  void Add(Point3 p0, Point3 p1, Point3 p2) {
     const double area = (p1.x - p0.x) * (p2.y - p0.y) - (p1.y - p0.y) * (p2.x - p0.x);
-    if (area == 0) continue;
+    if (area == 0) return;
     if (area < 0) std::swap(p1, p2);
     const int32_t b = static_cast<int32_t>(sv.size());
     sv.push_back(p0); sv.push_back(p1); sv.push_back(p2);
@@ -31,9 +28,43 @@ TEST(DepthGrid, ReportsEveryTriangleTheSegmentMeetsWithinTheWindow) {
     plane.push_back({n.x, n.y, n.z, Dot(n, p0 - Point3()), std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z)});
     ids.push_back(static_cast<int32_t>(tri.size() - 1));
   }
+  /// p inside item k in xy (edges included).
+  bool Inside(size_t k, const Point3& p) const {
+    const auto& t = tri[ids[k]];
+    auto side = [&](const Point3& u0, const Point3& u1) { return (u1.x - u0.x) * (p.y - u0.y) - (u1.y - u0.y) * (p.x - u0.x); };
+    return side(sv[t[0]], sv[t[1]]) >= 0 && side(sv[t[1]], sv[t[2]]) >= 0 && side(sv[t[2]], sv[t[0]]) >= 0;
+  }
+  /// Item k's plane depth at (p.x, p.y).
+  double Depth(size_t k, const Point3& p) const {
+    const auto& pl = plane[ids[k]];
+    return (pl[3] - pl[0] * p.x - pl[1] * p.y) / pl[2];
+  }
+  /// Segment ab passes over item k within [below, above] of its depth (sampled at 401 points).
+  bool Meets(size_t k, const Point3& a, const Point3& b, double below, double above) const {
+    for (int i = 0; i <= 400; ++i) {
+      const Point3 p = a + (b - a) * (i / 400.0);
+      if (!Inside(k, p)) continue;
+      const double zt = Depth(k, p);
+      if (zt >= p.z + below && zt <= p.z + above) return true;
+    }
+    return false;
+  }
+};
+
+TEST(DepthGrid, ReportsEveryTriangleTheSegmentMeetsWithinTheWindow) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 10.0), w(-1.0, 1.0);
+  Soup m;
+  for (int i = 0; i < 400; ++i) {
+    // Large and small, flat and steep triangles.
+    const double sz = (i % 5 == 0) ? 8.0 : 1.0;
+    Point3 p0(u(rng), u(rng), w(rng) * 5), p1 = p0 + Vector3(sz * w(rng), sz * w(rng), w(rng) * (i % 3 == 0 ? 50 : 2)),
+                                         p2 = p0 + Vector3(sz * w(rng), sz * w(rng), w(rng) * 2);
+    m.Add(p0, p1, p2);
+  }
   DepthGrid g;
-  g.Build(sv, tri, ids, plane, 1e-9, 1e-9, 1.0);
-  std::vector<uint8_t> seen(ids.size());
+  g.Build(m.sv, m.tri, m.ids, m.plane, 1e-9, 1e-9, 1.0);
+  std::vector<uint8_t> seen(m.ids.size());
   int required = 0;
   for (int q = 0; q < 300; ++q) {
     const Point3 a(u(rng), u(rng), w(rng) * 5), b = (q % 4 == 0) ? Point3(a.x, u(rng), w(rng) * 5) : Point3(u(rng), u(rng), w(rng) * 5);
@@ -41,19 +72,8 @@ TEST(DepthGrid, ReportsEveryTriangleTheSegmentMeetsWithinTheWindow) {
     std::fill(seen.begin(), seen.end(), 0);
     g.Begin();
     g.VisitSegment(a, b, 1e-9, below, above, [&](uint32_t k) { seen[k] = 1; });
-    for (size_t k = 0; k < ids.size(); ++k) {
-      const auto& t = tri[ids[k]];
-      const Point3 &p0 = sv[t[0]], &p1 = sv[t[1]], &p2 = sv[t[2]];
-      const auto& pl = plane[ids[k]];
-      bool need = false;
-      for (int i = 0; i <= 400 && !need; ++i) {
-        const double s = i / 400.0;
-        const Point3 p = a + (b - a) * s;
-        auto side = [&](const Point3& u0, const Point3& u1) { return (u1.x - u0.x) * (p.y - u0.y) - (u1.y - u0.y) * (p.x - u0.x); };
-        if (side(p0, p1) < 0 || side(p1, p2) < 0 || side(p2, p0) < 0) continue;
-        const double zt = (pl[3] - pl[0] * p.x - pl[1] * p.y) / pl[2];
-        need = zt >= p.z + below && zt <= p.z + above;
-      }
+    for (size_t k = 0; k < m.ids.size(); ++k) {
+      const bool need = m.Meets(k, a, b, below, above);
       required += need;
       if (need) {
         ASSERT_TRUE(seen[k]) << "query " << q << " triangle " << k;
@@ -63,13 +83,8 @@ TEST(DepthGrid, ReportsEveryTriangleTheSegmentMeetsWithinTheWindow) {
     const Point3 p = a;
     std::fill(seen.begin(), seen.end(), 0);
     g.VisitPoint(p.x, p.y, p.z, [&](uint32_t k) { seen[k] = 1; });
-    for (size_t k = 0; k < ids.size(); ++k) {
-      const auto& t = tri[ids[k]];
-      const Point3 &p0 = sv[t[0]], &p1 = sv[t[1]], &p2 = sv[t[2]];
-      auto side = [&](const Point3& u0, const Point3& u1) { return (u1.x - u0.x) * (p.y - u0.y) - (u1.y - u0.y) * (p.x - u0.x); };
-      if (side(p0, p1) < 0 || side(p1, p2) < 0 || side(p2, p0) < 0) continue;
-      const auto& pl = plane[ids[k]];
-      if ((pl[3] - pl[0] * p.x - pl[1] * p.y) / pl[2] >= p.z) {
+    for (size_t k = 0; k < m.ids.size(); ++k) {
+      if (m.Inside(k, p) && m.Depth(k, p) >= p.z) {
         ASSERT_TRUE(seen[k]) << "point " << q << " triangle " << k;
       }
     }
@@ -84,33 +99,19 @@ TEST(DepthGrid, ReportsEachTriangleOnceFromItsMostCrowdedCell) {
   // window is reported, none twice, and a repeated query reports the same items in the same order.
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0.0, 10.0), w(-1.0, 1.0);
-  std::vector<Point3> sv;
-  std::vector<std::array<int32_t, 3>> tri;
-  std::vector<std::array<double, 5>> plane;
-  std::vector<int32_t> ids;
-  auto add = [&](Point3 p0, Point3 p1, Point3 p2) {
-    const double area = (p1.x - p0.x) * (p2.y - p0.y) - (p1.y - p0.y) * (p2.x - p0.x);
-    if (area == 0) return;
-    if (area < 0) std::swap(p1, p2);
-    const int32_t b = static_cast<int32_t>(sv.size());
-    sv.push_back(p0); sv.push_back(p1); sv.push_back(p2);
-    tri.push_back({b, b + 1, b + 2});
-    const Vector3 n = Cross(p1 - p0, p2 - p0);
-    plane.push_back({n.x, n.y, n.z, Dot(n, p0 - Point3()), std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z)});
-    ids.push_back(static_cast<int32_t>(tri.size() - 1));
-  };
+  Soup m;
   for (int i = 0; i < 600; ++i) {
     const double ang = 3.14159 * i / 600, c = std::cos(ang), s = std::sin(ang);
     const Point3 mid(5 + 0.05 * w(rng), 5 + 0.05 * w(rng), w(rng));
-    add(mid + Vector3(-4 * c, -4 * s, w(rng) * 3), mid + Vector3(4 * c, 4 * s, w(rng) * 3), mid + Vector3(-0.02 * s, 0.02 * c, w(rng)));
+    m.Add(mid + Vector3(-4 * c, -4 * s, w(rng) * 3), mid + Vector3(4 * c, 4 * s, w(rng) * 3), mid + Vector3(-0.02 * s, 0.02 * c, w(rng)));
   }
   for (int i = 0; i < 200; ++i) {
     const Point3 p0(u(rng), u(rng), w(rng) * 3);
-    add(p0, p0 + Vector3(0.3 * w(rng), 0.3 * w(rng), w(rng)), p0 + Vector3(0.3 * w(rng), 0.3 * w(rng), w(rng)));
+    m.Add(p0, p0 + Vector3(0.3 * w(rng), 0.3 * w(rng), w(rng)), p0 + Vector3(0.3 * w(rng), 0.3 * w(rng), w(rng)));
   }
   DepthGrid g;
-  g.Build(sv, tri, ids, plane, 1e-9, 1e-9, 1.0);
-  std::vector<int> count(ids.size());
+  g.Build(m.sv, m.tri, m.ids, m.plane, 1e-9, 1e-9, 1.0);
+  std::vector<int> count(m.ids.size());
   std::vector<uint32_t> first, second;
   int required = 0;
   for (int q = 0; q < 200; ++q) {
@@ -124,19 +125,9 @@ TEST(DepthGrid, ReportsEachTriangleOnceFromItsMostCrowdedCell) {
     g.Begin();
     g.VisitSegment(a, b, 1e-9, below, above, [&](uint32_t k) { second.push_back(k); });
     ASSERT_EQ(first, second) << "query " << q;
-    for (size_t k = 0; k < ids.size(); ++k) {
+    for (size_t k = 0; k < m.ids.size(); ++k) {
       ASSERT_LE(count[k], 1) << "query " << q << " triangle " << k;
-      const auto& t = tri[ids[k]];
-      const Point3 &p0 = sv[t[0]], &p1 = sv[t[1]], &p2 = sv[t[2]];
-      const auto& pl = plane[ids[k]];
-      bool need = false;
-      for (int i = 0; i <= 400 && !need; ++i) {
-        const Point3 p = a + (b - a) * (i / 400.0);
-        auto side = [&](const Point3& u0, const Point3& u1) { return (u1.x - u0.x) * (p.y - u0.y) - (u1.y - u0.y) * (p.x - u0.x); };
-        if (side(p0, p1) < 0 || side(p1, p2) < 0 || side(p2, p0) < 0) continue;
-        const double zt = (pl[3] - pl[0] * p.x - pl[1] * p.y) / pl[2];
-        need = zt >= p.z + below && zt <= p.z + above;
-      }
+      const bool need = m.Meets(k, a, b, below, above);
       required += need;
       if (need) {
         ASSERT_EQ(count[k], 1) << "query " << q << " triangle " << k;
