@@ -746,8 +746,7 @@ int ViewMesh::ToleranceEvents(const Point3& a, const Point3& b, const int32_t* e
   for (size_t i = 0; i < nc; ++i) {
     const uint32_t k = cand[i];
     const HidingRecord& h = hiding_rec_[k];
-    const Box2& bx = h.box;
-    const bool overlaps = (bx.x0 <= lineBox.x1) & (lineBox.x0 <= bx.x1) & (bx.y0 <= lineBox.y1) & (lineBox.y0 <= bx.y1);
+    const bool overlaps = h.box.Overlaps(lineBox);
     const double M = h.pl[4] * endMargin;
     const double g0 = h.pl[0] * a.x + h.pl[1] * a.y + h.pl[2] * az - h.pl[3];
     const double g1 = h.pl[0] * b.x + h.pl[1] * b.y + h.pl[2] * bz - h.pl[3];

@@ -14,7 +14,9 @@ struct Box2 {
   void Add(double x, double y) {
     x0 = std::min(x0, x); y0 = std::min(y0, y); x1 = std::max(x1, x); y1 = std::max(y1, y);
   }
-  bool Overlaps(const Box2& o) const { return x0 <= o.x1 && o.x0 <= x1 && y0 <= o.y1 && o.y0 <= y1; }
+  /// All four comparisons evaluated (no short-circuit branches: callers test candidates in no order a
+  /// branch predictor learns).
+  bool Overlaps(const Box2& o) const { return (x0 <= o.x1) & (o.x0 <= x1) & (y0 <= o.y1) & (o.y0 <= y1); }
 };
 
 /// The cell layout the picture-plane grids share (Grid2D, DepthGrid): square cells over a box, and the
