@@ -988,6 +988,64 @@ APPEL_RAY_INLINE void PrefetchFirstHits(const int32_t* order, int64_t j0, int64_
   }
 }
 
+/// A block of first-hit answers staged in L1 before they go out: the rays of a chunk, grouped in runs of
+/// consecutive output indices (a 4 x 4 tile order's chunk is four row runs; rays in the given order one run).
+constexpr int kStageRays = 256;  // ForChunks' chunk: 16 KB of answers
+constexpr int kStageRuns = 8;    // more runs (an order with no rows): stored in place, ray by ray
+struct FirstHitStage {
+  int32_t face[kStageRays], tri[kStageRays];
+  double t[kStageRays], point[3 * kStageRays], pError[3 * kStageRays];
+  int16_t slot[kStageRays];  // each ray's place in the stage, by its position in the block
+  int64_t lo[kStageRuns], hi[kStageRuns];
+  int16_t start[kStageRuns];
+  int runs = 0;
+
+  /// The runs of rays order[b0..b1) (null: b0..b1, one run) and each ray's slot; false if more than kStageRuns.
+  bool Plan(const int32_t* order, int64_t b0, int64_t b1) {
+    runs = 0;
+    int8_t runOf[kStageRays];
+    for (int64_t j = b0; j < b1; ++j) {
+      const int64_t i = order ? order[j] : j;
+      int r = 0;
+      while (r < runs && hi[r] + 1 != i) ++r;
+      if (r == runs) {
+        if (runs == kStageRuns) return false;
+        lo[r] = i;
+        ++runs;
+      }
+      hi[r] = i;
+      runOf[j - b0] = static_cast<int8_t>(r);
+    }
+    int16_t next = 0;
+    for (int r = 0; r < runs; ++r) { start[r] = next; next = static_cast<int16_t>(next + (hi[r] - lo[r] + 1)); }
+    for (int64_t j = b0; j < b1; ++j) {
+      const int r = runOf[j - b0], i = static_cast<int>((order ? order[j] : j) - lo[r]);
+      slot[j - b0] = static_cast<int16_t>(start[r] + i);
+    }
+    return true;
+  }
+};
+
+/// dst[0..n) = src[0..n): the 64-byte lines that lie wholly inside dst with streaming stores (written to
+/// memory without first being read for ownership), the partial lines at its ends with plain stores (a
+/// neighbouring run, maybe another thread's, writes the rest of those).
+template <typename T>
+APPEL_RAY_INLINE void StreamOut(T* dst, const T* src, size_t n) {
+  const uintptr_t a = reinterpret_cast<uintptr_t>(dst);
+  size_t head = (a % sizeof(T)) ? n : ((64 - (a & 63)) & 63) / sizeof(T);
+  if (head > n) head = n;
+  std::memcpy(dst, src, head * sizeof(T));
+  const size_t lines = (n - head) * sizeof(T) / 64;
+  char* d = reinterpret_cast<char*>(dst + head);
+  const char* s = reinterpret_cast<const char*>(src + head);
+  for (size_t l = 0; l < lines; ++l)
+    for (int k = 0; k < 4; ++k)
+      _mm_stream_si128(reinterpret_cast<__m128i*>(d + 64 * l + 16 * k),
+                       _mm_loadu_si128(reinterpret_cast<const __m128i*>(s + 64 * l + 16 * k)));
+  const size_t done = head + lines * 64 / sizeof(T);
+  std::memcpy(dst + done, src + done, (n - done) * sizeof(T));
+}
+
 /// Rays order[begin..end) (order null: begin..end), answers stored at each ray's own index. Returns the
 /// number of packets traced together (the rest went ray by ray).
 APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, const double* d, const double* tMax,
@@ -998,20 +1056,45 @@ APPEL_RAY_TARGET int64_t IntersectRange(const RayTrees& trees, const double* o, 
   FirstHitVisit visit[kPacket];
   PacketRays P;
   for (bool& set : P.dirSet) set = false;
-  for (int64_t i0 = begin; i0 < end; i0 += kPacket) {
-    const int n = PacketIndices(order, i0, end, index);
-    for (int g = 0; g < n; g += 4) {
-      v4d ox, oy, oz, dx, dy, dz;
-      Gather3(o, index + g, ox, oy, oz);
-      Gather3(d, index + g, dx, dy, dz);
-      SetRays4(P, g, ox, oy, oz, dx, dy, dz);
-      for (int k = 0; k < 4; ++k) P.tMax[g + k] = tMax ? tMax[index[g + k]] : kInf;
+  FirstHitStage stage;
+  bool streamed = false;
+  for (int64_t b0 = begin; b0 < end; b0 += kStageRays) {
+    const int64_t b1 = std::min<int64_t>(end, b0 + kStageRays);
+    // A 1M-ray batch writes 64 MB of answers into lines no cache holds: staged, they go out as whole
+    // lines; else each line fetched for writing a packet ahead.
+    const bool staged = stage.Plan(order, b0, b1);
+    for (int64_t i0 = b0; i0 < b1; i0 += kPacket) {
+      const int n = PacketIndices(order, i0, b1, index);
+      for (int g = 0; g < n; g += 4) {
+        v4d ox, oy, oz, dx, dy, dz;
+        Gather3(o, index + g, ox, oy, oz);
+        Gather3(d, index + g, dx, dy, dz);
+        SetRays4(P, g, ox, oy, oz, dx, dy, dz);
+        for (int k = 0; k < 4; ++k) P.tMax[g + k] = tMax ? tMax[index[g + k]] : kInf;
+      }
+      for (int r = 0; r < n; ++r) visit[r].Reset(trees.tris);
+      if (!staged && i0 + kPacket < b1) PrefetchFirstHits(order, i0 + kPacket, b1, face, tri, t, point, pError);
+      packets += TraceRays<true>(trees, P, n, visit);
+      if (staged)
+        for (int r = 0; r < n; ++r)
+          StoreFirstHit(trees, visit[r], stage.slot[i0 - b0 + r], stage.face, stage.tri, stage.t, stage.point,
+                        stage.pError);
+      else
+        for (int r = 0; r < n; ++r) StoreFirstHit(trees, visit[r], index[r], face, tri, t, point, pError);
     }
-    for (int r = 0; r < n; ++r) visit[r].Reset(trees.tris);
-    if (i0 + kPacket < end) PrefetchFirstHits(order, i0 + kPacket, end, face, tri, t, point, pError);
-    packets += TraceRays<true>(trees, P, n, visit);
-    for (int r = 0; r < n; ++r) StoreFirstHit(trees, visit[r], index[r], face, tri, t, point, pError);
+    if (!staged) continue;
+    streamed = true;
+    for (int r = 0; r < stage.runs; ++r) {
+      const int64_t lo = stage.lo[r];
+      const size_t m = static_cast<size_t>(stage.hi[r] - lo + 1), s = static_cast<size_t>(stage.start[r]);
+      StreamOut(face + lo, stage.face + s, m);
+      StreamOut(tri + lo, stage.tri + s, m);
+      StreamOut(t + lo, stage.t + s, m);
+      StreamOut(point + 3 * lo, stage.point + 3 * s, 3 * m);
+      StreamOut(pError + 3 * lo, stage.pError + 3 * s, 3 * m);
+    }
   }
+  if (streamed) _mm_sfence();  // the streaming stores visible before the caller reports the batch done
   return packets;
 }
 
