@@ -137,29 +137,58 @@ TEST(DepthGrid, ReportsEachTriangleOnceFromItsMostCrowdedCell) {
   EXPECT_GT(required, 2000);  // the fan's slivers meet most queries through it
 }
 
+/// How many times a flat triangle at depth zt, gridded with no margin, is reported by a window ending
+/// at zt, by one starting at zt and by a point query at zt (each must be once: its float range reaches zt).
+std::array<int, 3> FlatTriangleReports(double zt) {
+  const std::vector<Point3> sv = {Point3(0, 0, zt), Point3(4, 0, zt), Point3(0, 4, zt)};
+  const std::vector<std::array<int32_t, 3>> tri = {{0, 1, 2}};
+  const Vector3 n = Cross(sv[1] - sv[0], sv[2] - sv[0]);
+  const std::vector<std::array<double, 5>> plane = {{n.x, n.y, n.z, Dot(n, sv[0] - Point3()), std::fabs(n.z)}};
+  DepthGrid g;
+  g.Build(sv, tri, {0}, plane, 0.0, 1e-9, 1.0);
+  const Point3 a(0.5, 0.5, zt), b(1.5, 1.0, zt);
+  std::array<int, 3> r = {0, 0, 0};
+  const double w = std::max(1e-3, 1e-3 * std::fabs(zt));
+  g.Begin();
+  g.VisitSegment(a, b, 1e-9, -w, 0.0, [&](uint32_t) { ++r[0]; });  // window [zt - w, zt]: needs zlo <= zt
+  g.Begin();
+  g.VisitSegment(a, b, 1e-9, 0.0, w, [&](uint32_t) { ++r[1]; });   // window [zt, zt + w]: needs zhi >= zt
+  g.VisitPoint(1.0, 1.0, zt, [&](uint32_t) { ++r[2]; });           // reaches depth zt: needs zhi >= zt
+  return r;
+}
+
 TEST(DepthGrid, RoundsEachEntrysDepthOutwardToFloat) {
   // A flat triangle at a depth no float represents, once where the nearest float is above it (0.3) and
   // once below (0.7), queried with no margin by windows that end or start exactly at that depth: the
   // entry's range, rounded to floats, must still reach it (rounded to nearest it misses one of them).
   for (const double zt : {0.3, 0.7}) {
     ASSERT_NE(static_cast<double>(static_cast<float>(zt)), zt);
-    const std::vector<Point3> sv = {Point3(0, 0, zt), Point3(4, 0, zt), Point3(0, 4, zt)};
-    const std::vector<std::array<int32_t, 3>> tri = {{0, 1, 2}};
-    const Vector3 n = Cross(sv[1] - sv[0], sv[2] - sv[0]);
-    const std::vector<std::array<double, 5>> plane = {{n.x, n.y, n.z, Dot(n, sv[0] - Point3()), std::fabs(n.z)}};
-    DepthGrid g;
-    g.Build(sv, tri, {0}, plane, 0.0, 1e-9, 1.0);
-    const Point3 a(0.5, 0.5, zt), b(1.5, 1.0, zt);
-    int below = 0, above = 0, point = 0;
-    g.Begin();
-    g.VisitSegment(a, b, 1e-9, -1e-3, 0.0, [&](uint32_t) { ++below; });  // window [zt - 1e-3, zt]: needs zlo <= zt
-    g.Begin();
-    g.VisitSegment(a, b, 1e-9, 0.0, 1e-3, [&](uint32_t) { ++above; });   // window [zt, zt + 1e-3]: needs zhi >= zt
-    g.VisitPoint(1.0, 1.0, zt, [&](uint32_t) { ++point; });                // reaches depth zt: needs zhi >= zt
-    EXPECT_EQ(below, 1) << zt;
-    EXPECT_EQ(above, 1) << zt;
-    EXPECT_EQ(point, 1) << zt;
+    EXPECT_EQ(FlatTriangleReports(zt), (std::array<int, 3>{1, 1, 1})) << zt;
   }
+}
+
+TEST(DepthGrid, RoundsEveryDepthOutwardToFloat) {
+  // The same at depths that stress the rounding's step: just above and below floats at the bottom and
+  // top of their binades (where a float step is 2^-23 and 2^-24 of the value), exact floats, zero,
+  // depths far below the smallest normal float of either sign, and random ones over 40 binades.
+  std::vector<double> depths = {0.0, -0.0, 1e-50, -1e-50, 1e-40, -1e-40, 0x1p-126, -0x1p-126};
+  for (int e = -20; e <= 20; e += 3)
+    for (const double m : {1.0, 1.0 + 0x1p-23, 2.0 - 0x1p-23, 1.5})
+      for (const double frac : {0.0, 0.25, 0.5, 0.75, -0.25, -0.5, -0.75})
+        for (const double sign : {1.0, -1.0}) {
+          const double f = sign * std::ldexp(m, e);  // a float
+          depths.push_back(f + frac * std::ldexp(0x1p-23, e));
+        }
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> mant(1.0, 2.0);
+  std::uniform_int_distribution<int> ex(-20, 20);
+  for (int k = 0; k < 2000; ++k) depths.push_back((k % 2 ? -1 : 1) * std::ldexp(mant(rng), ex(rng)));
+  int bad = 0;
+  for (const double zt : depths) {
+    const std::array<int, 3> r = FlatTriangleReports(zt);
+    if (r != std::array<int, 3>{1, 1, 1} && ++bad <= 5) ADD_FAILURE() << "depth " << zt << ": " << r[0] << r[1] << r[2];
+  }
+  EXPECT_EQ(bad, 0) << "of " << depths.size();
 }
 
 }  // namespace

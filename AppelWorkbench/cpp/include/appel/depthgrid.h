@@ -103,19 +103,17 @@ class DepthGrid {
   }
 
  private:
-  // Outward rounding to float: one step of the float grid away where the nearest float is inside
-  // (a relative step of 2^-23 plus the smallest normal covers it, infinities stay).
-  // Both values computed and one selected (no branch: which way the nearest float rounds is random).
-  static float Down(double v) {
-    const float f = static_cast<float>(v);
-    const float g = static_cast<float>(static_cast<double>(f) - std::fabs(static_cast<double>(f)) * 0x1p-22 - 0x1p-126);
-    return static_cast<double>(f) > v ? g : f;
-  }
-  static float Up(double v) {
-    const float f = static_cast<float>(v);
-    const float g = static_cast<float>(static_cast<double>(f) + std::fabs(static_cast<double>(f)) * 0x1p-22 + 0x1p-126);
-    return static_cast<double>(f) < v ? g : f;
-  }
+  // Outward rounding to float without a comparison: v moved away by |v| 2^-23 + 2^-126 in double,
+  // then rounded to the nearest float. Rounding to nearest moves by at most half a float step (at
+  // most |x| 2^-24, or 2^-150 below the normal floats), the two double roundings by ~2^-53 of that,
+  // so the float stays on the far side of v. For finite v within the float range (screen depths:
+  // the view rejects non-finite vertices). No branch and no select: which way the nearest float lies
+  // is random (a ?: between two candidates compiled to a mispredicted branch; picking them by their
+  // bit patterns was miscompiled by gcc 12.2's SLP vectorizer where Build inlines Down and Up side
+  // by side, docs/performance.md QI rounds 5 and 6).
+  static double Away(double v) { return std::fabs(v) * 0x1p-23 + 0x1p-126; }
+  static float Down(double v) { return static_cast<float>(v - Away(v)); }
+  static float Up(double v) { return static_cast<float>(v + Away(v)); }
   /// put(cell, zlo, zhi) for every cell the triangle may overlap (conservative: row by row, the
   /// triangle's x-range within the row's band, widened by pad), with its depth range over that
   /// part: the plane at the corners of the part when the plane is not steep, always within the
