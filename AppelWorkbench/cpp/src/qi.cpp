@@ -19,8 +19,10 @@ inline int Orient2dFast(double ax, double ay, double bx, double by, double cx, d
   const double l = (bx - ax) * (cy - ay), r = (by - ay) * (cx - ax);
   const double det = l - r;
   const double bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
-  if (det > bound) return 1;
-  if (-det > bound) return -1;
+  // The filter's sign without a branch on it (which sign comes follows no pattern); only its
+  // rare undecided case branches.
+  const int s = static_cast<int>(det > bound) - static_cast<int>(-det > bound);
+  if (s != 0) return s;
   // Both products exactly zero with no factor small enough to underflow: a factor of each is an
   // exactly zero difference (equal coordinates), so the determinant is exactly zero.
   if (l == 0 && r == 0 && Safe(bx - ax) && Safe(cy - ay) && Safe(by - ay) && Safe(cx - ax)) return 0;
@@ -112,9 +114,7 @@ struct EdgeProducts {
   /// Orient2dFast's float filter on the products (l, r): its sign where the filter decides, else 0.
   static int Filtered(double l, double r) {
     const double det = l - r, bound = 3.3306690738754716e-16 * (std::fabs(l) + std::fabs(r));
-    if (det > bound) return 1;
-    if (-det > bound) return -1;
-    return 0;
+    return static_cast<int>(det > bound) - static_cast<int>(-det > bound);  // no branch, as in Orient2dFast
   }
   /// OrientDisplacedPoint(c0, c1, a.x, a.y) and (b.x, b.y), from the products where the filter decides.
   void PointSides(const Point3& c0, const Point3& c1, const Point3& a, const Point3& b, int* oa, int* ob) const {
@@ -399,6 +399,7 @@ Status ViewMesh::Build(const MeshInput& mesh, const ViewFrame& frame, double dep
   hidingGrid_.Build(sv_, tri_, hidingIds_, plane_, 1e-9 * (sceneSize_ + coordMax_), 1e-9 * sceneSize_, 1.0);
   hiding_rec_.resize(hidingIds_.size());
   tolCand_.resize(hidingIds_.size());
+  countCand_.resize(hidingGrid_.MaxPerCell());
   for (size_t k = 0; k < hidingIds_.size(); ++k) {
     const int32_t t = hidingIds_[k];
     const std::array<double, 5>& pl = plane_[t];
@@ -455,17 +456,31 @@ double ViewMesh::PlaneDepth(int32_t t, double x, double y) const {
   return a.z - (n[0] * (x - a.x) + n[1] * (y - a.y)) / n[2];
 }
 
+size_t ViewMesh::CountCandidates(const Point3& p) {
+  // The grid's candidates, then those whose box holds p, kept without a branch (in or out follows no
+  // pattern), in the grid's order.
+  uint32_t* const cand = countCand_.data();
+  const size_t nc = hidingGrid_.CollectPoint(p.x, p.y, p.z, cand);
+  size_t nk = 0;
+  for (size_t i = 0; i < nc; ++i) {
+    const uint32_t k = cand[i];
+    const Box2& b = triBox_[hidingIds_[k]];
+    cand[nk] = k;
+    nk += static_cast<size_t>(!(p.x < b.x0) & !(p.x > b.x1) & !(p.y < b.y0) & !(p.y > b.y1));
+  }
+  return nk;
+}
+
 int ViewMesh::CountHiding(const Point3& p, const int32_t* exclude, int nExclude) {
   int count = 0;
-  hidingGrid_.VisitPoint(p.x, p.y, p.z, [&](uint32_t k) {
-    const int32_t t = hidingIds_[k];
-    const Box2& b = triBox_[t];
-    if (p.x < b.x0 || p.x > b.x1 || p.y < b.y0 || p.y > b.y1) return;
+  const size_t nk = CountCandidates(p);
+  for (size_t i = 0; i < nk; ++i) {
+    const int32_t t = hidingIds_[countCand_[i]];
     // Strictly in front (the cheaper test first): p lies below the plane of the counter-clockwise triangle.
-    if (!(PlaneDepth(t, p.x, p.y) - p.z > depthTol_)) return;
-    if (Excluded(triFace_[t], exclude, nExclude)) return;
+    if (!(PlaneDepth(t, p.x, p.y) - p.z > depthTol_)) continue;
+    if (Excluded(triFace_[t], exclude, nExclude)) continue;
     if (InsideDisplaced(t, p.x, p.y)) ++count;
-  });
+  }
   return count;
 }
 
@@ -490,14 +505,13 @@ void ViewMesh::TrianglesNear(const Box2& box, std::vector<int32_t>* out) {
 int ViewMesh::CountHidingOnLine(const Point3& a, const Point3& b, double t, const int32_t* exclude, int nExclude) {
   const Point3 p = a + (b - a) * t;
   int count = 0;
-  hidingGrid_.VisitPoint(p.x, p.y, p.z, [&](uint32_t k) {
-    const int32_t tr = hidingIds_[k];
-    const Box2& bx = triBox_[tr];
-    if (p.x < bx.x0 || p.x > bx.x1 || p.y < bx.y0 || p.y > bx.y1) return;
-    if (Excluded(triFace_[tr], exclude, nExclude)) return;
-    if (!InsideOnLine(tr, a, b, t)) return;
+  const size_t nk = CountCandidates(p);
+  for (size_t i = 0; i < nk; ++i) {
+    const int32_t tr = hidingIds_[countCand_[i]];
+    if (Excluded(triFace_[tr], exclude, nExclude)) continue;
+    if (!InsideOnLine(tr, a, b, t)) continue;
     if (PlaneDepth(tr, p.x, p.y) - p.z > TolFor(tr, a, b)) ++count;
-  });
+  }
   return count;
 }
 
@@ -682,15 +696,16 @@ bool ViewMesh::HidingPart(int32_t t, const Point3& a, const Point3& b, double l,
 
 bool ViewMesh::LeavesOutside(int32_t t, const Point3& p, const Point3& q) const {
   const std::array<int32_t, 3>& v = tri_[t];
-  for (int k = 0; k < 3; ++k) {
-    const Point3& c = sv_[v[k]];
-    if ((c.x != p.x) | (c.y != p.y)) continue;
-    // Counter-clockwise: inside is left of c -> next and left of prev -> c. q strictly right of
-    // either edge line (which passes exactly through p): the clip finds the crossing at p itself.
-    const Point3 &next = sv_[v[(k + 1) % 3]], &prev = sv_[v[(k + 2) % 3]];
-    return Orient2dFast(c.x, c.y, next.x, next.y, q.x, q.y) < 0 || Orient2dFast(prev.x, prev.y, c.x, c.y, q.x, q.y) < 0;
-  }
-  return false;
+  const Point3 &c0 = sv_[v[0]], &c1 = sv_[v[1]], &c2 = sv_[v[2]];
+  // The first vertex at p's picture position, found without a branch per vertex (which one it is
+  // follows no pattern).
+  const int h0 = (c0.x == p.x) & (c0.y == p.y), h1 = (c1.x == p.x) & (c1.y == p.y), h2 = (c2.x == p.x) & (c2.y == p.y);
+  if (!(h0 | h1 | h2)) return false;
+  const int k = (1 - h0) * (2 - h1);  // 0 if h0, else 1 if h1, else 2
+  const Point3 &c = sv_[v[k]], &next = sv_[v[(k + 1) % 3]], &prev = sv_[v[(k + 2) % 3]];
+  // Counter-clockwise: inside is left of c -> next and left of prev -> c. q strictly right of
+  // either edge line (which passes exactly through p): the clip finds the crossing at p itself.
+  return Orient2dFast(c.x, c.y, next.x, next.y, q.x, q.y) < 0 || Orient2dFast(prev.x, prev.y, c.x, c.y, q.x, q.y) < 0;
 }
 
 void ViewMesh::MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExclude) {
@@ -851,9 +866,11 @@ bool ViewMesh::WalkLine(int32_t va, int32_t vb, const int32_t* exclude, int nExc
   nearEdges_.clear();
   for (int32_t t : near_) {
     const std::array<int32_t, 3>& tv = tri_[t];
-    const int end[3] = {(tv[0] == va) | (tv[0] == vb), (tv[1] == va) | (tv[1] == vb), (tv[2] == va) | (tv[2] == vb)};
-    for (int j = 0; j < 3; ++j) {
-      if (end[j] | end[(j + 1) % 3]) continue;  // an edge at the line's end meets it only there
+    // The edges j (tv[j] -> tv[j+1]) at neither of the line's ends, as bits (an edge at an end meets the
+    // line only there): a triangle at one end has one such edge, but which one follows no pattern.
+    const unsigned end0 = (tv[0] == va) | (tv[0] == vb), end1 = (tv[1] == va) | (tv[1] == vb), end2 = (tv[2] == va) | (tv[2] == vb);
+    for (unsigned todo = ((end0 | end1) ^ 1u) | (((end1 | end2) ^ 1u) << 1) | (((end2 | end0) ^ 1u) << 2); todo != 0; todo &= todo - 1) {
+      const int j = __builtin_ctz(todo);
       const int32_t u = std::min(tv[j], tv[(j + 1) % 3]), w = std::max(tv[j], tv[(j + 1) % 3]);
       const int64_t e = triEdge_[t][j];
       if (e < 0 || edgeContour_[e]) continue;

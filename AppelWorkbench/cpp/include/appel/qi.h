@@ -192,6 +192,8 @@ class ViewMesh {
   bool InsideOnLine(int32_t tr, const Point3& a, const Point3& b, double t) const;
   int64_t EdgeKeyIndex(int32_t u, int32_t v) const;
   void MarkNear(int32_t va, int32_t vb, const int32_t* exclude, int nExclude);
+  /// A ray count's candidates at p into countCand_ (the depth grid's, those whose box holds p); how many.
+  size_t CountCandidates(const Point3& p);
   /// Triangle t has a vertex at p's picture position and the line from p toward q leaves there
   /// strictly outside its angle: the line's clip against it is empty (convexity).
   bool LeavesOutside(int32_t t, const Point3& p, const Point3& q) const;
@@ -278,6 +280,7 @@ class ViewMesh {
   /// A walk's candidates from the depth grid (indices into hidingIds_) and from the contour grid, one
   /// slot per item (each grid reports an item once a query).
   std::vector<uint32_t> tolCand_, contourCand_;
+  std::vector<uint32_t> countCand_;  // a ray count's candidates (the depth grid's most crowded cell)
   double depthTol_ = 0, sceneSize_ = 0;
 };
 
