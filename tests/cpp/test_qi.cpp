@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "appel/qi.h"
 #include "appel/shadow.h"
@@ -348,4 +349,45 @@ TEST(QuantitativeInvisibility, EdgeTableOfHidingTrianglesGivesTheSameContours) {
     const HiddenLineResult r = ComputeHiddenLines(s.Mesh(), s.Lines(), fr, 0);
     ExpectPiecesMatchDirectCount(s, fr, r);
   }
+}
+
+TEST(QuantitativeInvisibility, ACallAfterOtherScenesAnswersAsAFreshThread) {
+  // ComputeHiddenLines keeps one view mesh per thread between calls (its memory only): a scene walked
+  // after larger and smaller ones, in other views and modes, must give what a fresh thread (its own,
+  // new view mesh) gives, array for array and bit for bit.
+  std::mt19937 rng(68);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Soup> scenes(4);
+  for (size_t k = 0; k < scenes.size(); ++k)
+    for (size_t i = 0; i < 2 + 3 * k; ++i) {
+      const Point3 lo(2.0 * u(rng), 2.0 * u(rng), 2.0 * u(rng));
+      scenes[k].AddBox(lo, lo + Point3(0.5 + u(rng), 0.5 + u(rng), 0.5 + u(rng)), 3 * u(rng));
+    }
+  std::vector<ViewFrame> views;
+  for (int k = 0; k < 3; ++k) {
+    ViewFrame fr = Ortho({u(rng) - 0.5, u(rng) - 0.5, 0.3 + u(rng)}, {0, 0, 1});
+    fr.origin = {1.5, 1.5, 1.5};
+    if (k == 2) fr.distance = 25;
+    views.push_back(fr);
+  }
+  auto same = [](const HiddenLineResult& x, const HiddenLineResult& y) {
+    return x.status == y.status && x.pieceEdge == y.pieceEdge && x.pieceT == y.pieceT && x.pieceQi == y.pieceQi &&
+           x.pieceXY == y.pieceXY && x.edgeIsContour == y.edgeIsContour && x.stats.crossings == y.stats.crossings &&
+           x.stats.contours == y.stats.contours && x.stats.checked == y.stats.checked &&
+           x.stats.toleranceLines == y.stats.toleranceLines && x.stats.seeds == y.stats.seeds;
+  };
+  int compared = 0;
+  for (int round = 0; round < 2; ++round)
+    for (size_t k = 0; k < scenes.size(); ++k)
+      for (size_t v = 0; v < views.size(); ++v) {
+        const int check = static_cast<int>((k + v) % 3);  // 0 (none), 1 (all), 2
+        HiddenLineResult fresh;
+        std::thread([&] { fresh = ComputeHiddenLines(scenes[k].Mesh(), scenes[k].Lines(), views[v], check); }).join();
+        const HiddenLineResult here = ComputeHiddenLines(scenes[k].Mesh(), scenes[k].Lines(), views[v], check);
+        ASSERT_EQ(here.status, Status::Ok);
+        EXPECT_FALSE(here.pieceQi.empty());
+        EXPECT_TRUE(same(here, fresh)) << "round " << round << " scene " << k << " view " << v;
+        ++compared;
+      }
+  EXPECT_EQ(compared, 24);
 }

@@ -1048,10 +1048,30 @@ void CleanRuns(std::vector<QiPiece>* pieces) {
 
 }  // namespace
 
+namespace {
+/// A thread's view mesh, kept between its ComputeHiddenLines calls for the memory of its tables (Build
+/// refills every one of them): a fresh one each call faulted ~1-2.5 MB of new pages in (the freed
+/// ones went back to the system), ~7-9 % of a call on the as1 models, in system time.
+struct ViewMeshCache {
+  ViewMesh vm;
+  bool busy = false;
+};
+/// Larger scenes get a view mesh of their own, freed after the call (~400 bytes a triangle).
+constexpr size_t kKeptViewMeshTriangles = 200000;
+}  // namespace
+
 HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& lines, const ViewFrame& frame,
                                     int checkEvery, double depthTolerance) {
   HiddenLineResult r;
-  ViewMesh vm;
+  thread_local ViewMeshCache cache;
+  const bool reuse = !cache.busy && mesh.nTriangles <= kKeptViewMeshTriangles;
+  ViewMesh own;
+  ViewMesh& vm = reuse ? cache.vm : own;
+  struct Release {
+    ViewMeshCache* c;
+    ~Release() { if (c) c->busy = false; }
+  } release{reuse ? &cache : nullptr};
+  if (reuse) cache.busy = true;
   r.status = vm.Build(mesh, frame, depthTolerance, /*hidingEdgesOnly=*/true);
   if (r.status != Status::Ok) return r;
   r.stats.contours = vm.contours().size();
