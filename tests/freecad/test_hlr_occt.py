@@ -70,3 +70,23 @@ def test_every_piece_qi_equals_a_direct_ray_count_at_its_midpoint(model, view, u
     assert len(decided) >= 0.98 * len(counts)
     wrong = [(k, c, int(p["qi"][k])) for k, c in decided if c != p["qi"][k]]
     assert not wrong, f"{name} {view}: {len(wrong)} pieces (index, ray count, qi): {wrong[:5]}"
+
+
+def test_the_recheck_raises_no_false_alarm_where_the_propagation_is_right():
+    """as1_pe_203 from (0,0,1): one piece's midpoint is t = 2/3 to the last bit, inside a run two ulps
+    long that a triangle with a vertex on the line opens (its two edges' crossing parameters there
+    differ by rounding) and that the pieces merge away (docs/hidden-lines.md, step 7). The propagated
+    pieces are right (equal to the every-piece-checked ones), so checking every piece must find no
+    disagreement, and the re-seed it would trigger must not happen."""
+    shape = read_cad_shape(os.path.join(MODELS, "as1_pe_203.stp"))
+    deflection = 1e-3 * float(shape.BoundBox.DiagonalLength)
+    scene = extract_shapes([ShapeItem("M", shape, "M")], Tessellation(linear=deflection))
+    for view, up in VIEWS:
+        cam = Camera.orthographic(view, up=up)
+        checked = visibility.hidden_line_pieces(scene, cam, tangent=True, depth_tolerance=deflection, check_every=1)
+        propagated = visibility.hidden_line_pieces(scene, cam, tangent=True, depth_tolerance=deflection, check_every=0)
+        assert checked["stats"]["checked"] > 1000
+        assert checked["stats"]["disagreements"] == 0, view
+        assert checked["stats"]["seeds"] == checked["stats"]["networks"], view
+        for key in ("edge", "t", "qi"):
+            assert np.array_equal(checked[key], propagated[key]), (view, key)

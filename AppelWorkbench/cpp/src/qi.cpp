@@ -1058,6 +1058,21 @@ struct ViewMeshCache {
 };
 /// Larger scenes get a view mesh of their own, freed after the call (~400 bytes a triangle).
 constexpr size_t kKeptViewMeshTriangles = 200000;
+/// The re-check of a piece: the direct count at its midpoint equals its QI. The piece may hold a run
+/// shorter than kTinyRun that CleanRuns merged into it (a triangle with a vertex on the line, whose two
+/// edges there give crossing parameters a few ulps apart: walk, sweep and count all see it inside for
+/// those ulps), and the midpoint may fall in it. A propagated QI that is wrong is wrong along the whole
+/// piece, so a midpoint that disagrees is counted again 4 kTinyRun to either side, beyond such a run;
+/// the piece disagrees if either does. Only a wrong run shorter than 8 kTinyRun around the midpoint
+/// (below what the pieces resolve) goes unseen.
+bool PieceAgrees(ViewMesh& vm, const Point3& a, const Point3& b, const QiPiece& p, const int32_t* ex, int nex) {
+  const double tm = 0.5 * (p.t0 + p.t1);
+  if (vm.CountHidingOnLine(a, b, tm, ex, nex) == p.qi) return true;
+  const double h = 4 * kTinyRun;
+  if (!(tm - h > p.t0 && tm + h < p.t1)) return false;
+  return vm.CountHidingOnLine(a, b, tm - h, ex, nex) == p.qi && vm.CountHidingOnLine(a, b, tm + h, ex, nex) == p.qi;
+}
+
 }  // namespace
 
 HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& lines, const ViewFrame& frame,
@@ -1144,7 +1159,7 @@ HiddenLineResult ComputeHiddenLines(const MeshInput& mesh, const LineInput& line
           for (const QiPiece& p : pieces) {
             if (!dense && (checkEvery <= 0 || (pieceCounter++ % checkEvery) != 0)) continue;
             ++r.stats.checked;
-            if (vm.CountHidingOnLine(a, b, 0.5 * (p.t0 + p.t1), ex, nex) != p.qi) { bad = true; break; }
+            if (!PieceAgrees(vm, a, b, p, ex, nex)) { bad = true; break; }
           }
           if (bad) {
             ++r.stats.disagreements;
