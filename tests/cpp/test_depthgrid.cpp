@@ -82,7 +82,8 @@ TEST(DepthGrid, ReportsEveryTriangleTheSegmentMeetsWithinTheWindow) {
     // Point queries: every triangle containing the point and reaching its depth.
     const Point3 p = a;
     std::fill(seen.begin(), seen.end(), 0);
-    g.VisitPoint(p.x, p.y, p.z, [&](uint32_t k) { seen[k] = 1; });
+    std::vector<uint32_t> at(g.MaxPerCell());
+    for (size_t i = 0, n = g.CollectPoint(p.x, p.y, p.z, at.data()); i < n; ++i) seen[at[i]] = 1;
     for (size_t k = 0; k < m.ids.size(); ++k) {
       if (m.Inside(k, p) && m.Depth(k, p) >= p.z) {
         ASSERT_TRUE(seen[k]) << "point " << q << " triangle " << k;
@@ -153,7 +154,8 @@ std::array<int, 3> FlatTriangleReports(double zt) {
   g.VisitSegment(a, b, 1e-9, -w, 0.0, [&](uint32_t) { ++r[0]; });  // window [zt - w, zt]: needs zlo <= zt
   g.Begin();
   g.VisitSegment(a, b, 1e-9, 0.0, w, [&](uint32_t) { ++r[1]; });   // window [zt, zt + w]: needs zhi >= zt
-  g.VisitPoint(1.0, 1.0, zt, [&](uint32_t) { ++r[2]; });           // reaches depth zt: needs zhi >= zt
+  std::vector<uint32_t> at(g.MaxPerCell());
+  r[2] = static_cast<int>(g.CollectPoint(1.0, 1.0, zt, at.data()));  // reaches depth zt: needs zhi >= zt
   return r;
 }
 

@@ -9,8 +9,6 @@ using namespace appel;
 
 namespace {
 
-bool Meets(const Box2& b, const Box2& q) { return b.x0 <= q.x1 && q.x0 <= b.x1 && b.y0 <= q.y1 && q.y0 <= b.y1; }
-
 /// Boxes over the unit square with a crowd in one spot: 300 long thin boxes through (0.5, 0.5) among 300
 /// small scattered ones, so some cells hold hundreds of items and a query meets cells in every state
 /// (items reported from an earlier cell and not).
@@ -49,7 +47,7 @@ TEST(Grid2D, QueryReportsEveryMeetingBoxOnceInARepeatableOrder) {
     g.Query(q, [&](uint32_t k) { second.push_back(k); });
     for (size_t k = 0; k < boxes.size(); ++k) {
       EXPECT_LE(count[k], 1) << "query " << qi << " box " << k;
-      if (Meets(boxes[k], q)) EXPECT_EQ(count[k], 1) << "query " << qi << " box " << k;
+      if (boxes[k].Overlaps(q)) EXPECT_EQ(count[k], 1) << "query " << qi << " box " << k;
     }
     EXPECT_EQ(first, second) << "query " << qi;
   }

@@ -1046,9 +1046,6 @@ void CleanRuns(std::vector<QiPiece>* pieces) {
   v.resize(w);
 }
 
-}  // namespace
-
-namespace {
 /// A thread's view mesh, kept between its ComputeHiddenLines calls for the memory of its tables (Build
 /// refills every one of them): a fresh one each call faulted ~1-2.5 MB of new pages in (the freed
 /// ones went back to the system), ~7-9 % of a call on the as1 models, in system time.

@@ -55,7 +55,6 @@ class DepthGrid {
     uint32_t most = 0;
     for (size_t c = 0; c + 1 < start_.size(); ++c) most = std::max(most, start_[c + 1] - start_[c]);
     pass_.resize(most);
-    pointPass_.resize(most);
     // Each cell's entries stay in item order (a cell holds ~10; sorting them by depth to stop a scan
     // early cost more than the scan it saved: the windows of steep triangles overlap).
   }
@@ -92,16 +91,10 @@ class DepthGrid {
     });
   }
 
-  /// Calls f(item) once for every triangle listed in the cell of (x, y) whose depth range there
-  /// reaches zmin (a ray count: only triangles that may be in front of a point at depth zmin).
-  template <typename F>
-  void VisitPoint(double x, double y, double zmin, F&& f) const {
-    const size_t n = CollectPoint(x, y, zmin, pointPass_.data());
-    for (size_t i = 0; i < n; ++i) f(pointPass_[i]);
-  }
-
-  /// VisitPoint's items, in the same order, written to out (room for MaxPerCell()) without a branch on
-  /// the depth test (a ray count's triangles pass it in no order a predictor learns); returns how many.
+  /// Every triangle listed in the cell of (x, y) whose depth range there reaches zmin (a ray count: only
+  /// triangles that may be in front of a point at depth zmin), in the cell's order, written to out (room
+  /// for MaxPerCell()) without a branch on the depth test (a ray count's triangles pass it in no order a
+  /// predictor learns); returns how many.
   size_t CollectPoint(double x, double y, double zmin, uint32_t* out) const {
     const Box2& bb = g_.bounds;
     if (entries_.empty() || x < bb.x0 || x > bb.x1 || y < bb.y0 || y > bb.y1) return 0;
@@ -198,7 +191,6 @@ class DepthGrid {
   std::vector<uint32_t> start_, stamp_;
   std::vector<Entry> entries_;
   std::vector<uint32_t> pass_;  // VisitSegment's items passing a cell's depth window (the largest cell's size)
-  mutable std::vector<uint32_t> pointPass_;  // VisitPoint's (same size; a grid is not shared between threads)
   uint32_t epoch_ = 0;
 };
 
