@@ -29,6 +29,12 @@ def test_readme_has_the_blocks_a_newcomer_needs():
 def test_every_sh_block_of_the_readme_runs(tmp_path):
     shutil.rmtree(os.path.join(ROOT, "out", "readme"), ignore_errors=True)   # count what this run writes
     os.makedirs(os.path.join(ROOT, "out", "readme"))
+    # The plot block sends out/demo/demo.hpgl; a run killed mid-plot leaves its journal, and `plot`
+    # then (rightly) refuses to start over without --resume. This run plots from the start.
+    try:
+        os.remove(os.path.join(ROOT, "out", "demo", "demo.hpgl.journal"))
+    except FileNotFoundError:
+        pass
     for i, (kind, body) in enumerate(BLOCKS):
         if kind != "sh":
             continue
