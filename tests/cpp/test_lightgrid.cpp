@@ -275,6 +275,52 @@ TEST(LightGrid, BuildsTheSameBytesOnAnyNumberOfThreads) {
   EXPECT_GT(refusedGrids, 0);  // at 40 cells a triangle the slivers pass 24 entries a triangle
 }
 
+TEST(LightGrid, ABuildIntoAKeptGridIsAFreshGrid) {
+  // One grid object built again and again (its arrays kept from the build before, as a RayScene keeps
+  // them between batches): bigger and smaller scenes, other directions, cell densities and thread
+  // counts, refused builds in between; after each build it holds the same bytes as a grid built
+  // fresh with the same arguments. Fails with a cell count, a part's overflow flag or a slot array
+  // left over from the build before.
+  GridCube big(24), small(3);
+  const Mesh meshes[] = {SliverMesh(), Mesh{small.v, small.t, small.f, "cube3"}, SpheresMesh(),
+                         Mesh{big.v, big.t, big.f, "cube24"}};
+  std::vector<std::vector<TriangleRecord>> records;
+  for (const Mesh& m : meshes) records.push_back(m.Records());
+  const std::vector<Vector3> dirs = Directions();
+  LightGrid kept;
+  int builds = 0, refused = 0;
+  for (int step = 0; step < 40; ++step) {
+    const size_t which = static_cast<size_t>((step * 7 + step / 5) % 4);
+    const Mesh& m = meshes[which];
+    const std::vector<TriangleRecord>& tris = records[which];
+    const Vector3 dir = dirs[static_cast<size_t>(step) % dirs.size()];
+    const double cells = step % 9 == 4 ? 40.0 : (step % 3 == 0 ? 0.3 : LightGrid::kCellsPerTriangle);
+    const int threads = 1 + (step * 5) % 4;
+    SCOPED_TRACE(m.name + " step " + std::to_string(step) + " cells " + std::to_string(cells) + " threads " +
+                 std::to_string(threads));
+    const ShearedRay setup(Point3(0, 0, 0), dir);
+    LightGrid fresh;
+    const bool built = fresh.Build(setup, tris.data(), tris.size(), m.MaxAbs(), cells, threads);
+    ASSERT_EQ(kept.Build(setup, tris.data(), tris.size(), m.MaxAbs(), cells, threads), built);
+    ++(built ? builds : refused);
+    ASSERT_EQ(kept.CellsX(), fresh.CellsX());
+    ASSERT_EQ(kept.CellsY(), fresh.CellsY());
+    ASSERT_EQ(kept.X0(), fresh.X0());
+    ASSERT_EQ(kept.InvY(), fresh.InvY());
+    ASSERT_EQ(kept.Reach(), fresh.Reach());
+    ASSERT_EQ(kept.Starts(), fresh.Starts());
+    ASSERT_EQ(kept.EntryCount(), fresh.EntryCount());
+    ASSERT_EQ(kept.Bytes(), fresh.Bytes());
+    ASSERT_GE(kept.HeldBytes(), kept.Bytes());
+    if (built) EXPECT_EQ(std::memcmp(kept.Entries(), fresh.Entries(), kept.EntryCount() * sizeof(LightGridEntry)), 0);
+  }
+  EXPECT_GT(builds, 20);
+  EXPECT_GT(refused, 0);
+  kept.Release();
+  EXPECT_EQ(kept.HeldBytes(), 0u);
+  EXPECT_EQ(kept.EntryCount(), 0u);
+}
+
 TEST(LightGrid, ShadowBatchesAnswerAsTheBvhBitForBit) {
   // Rays starting on faces (own face excluded; with and without p_error; two excluded ids; none),
   // grazing shared edges and vertices and silhouettes, along axes (zero components) and from below,
@@ -384,6 +430,52 @@ TEST(LightGrid, OtherBatchesKeepTheBvh) {
   EXPECT_FALSE(run(LightGridUse::Always, true, targets, n, &a));
   EXPECT_FALSE(run(LightGridUse::Off, true, targets, n, &b));
   EXPECT_EQ(a, b);
+}
+
+TEST(LightGrid, ADirectionOffByABitAnywhereInALargeBatchKeepsTheBvh) {
+  // A batch large enough for the direction check to run in two parts (2 x 65,536 rows and more):
+  // one row different in its last bit, or -0 for +0, at the first row, at the last row of the first
+  // part, at the first of the second, at the last; with 1 and 2 threads the batch takes the BVH and
+  // answers as with the grid off. Fails when a part's comparison stops short of its last row or the
+  // parts do not overlap by one row.
+  const Mesh m = SphereMesh();
+  RayScene s;
+  ASSERT_EQ(s.Build(m.v.data(), m.v.size() / 3, m.t.data(), m.f.data(), m.Triangles()), Status::Ok);
+  const size_t n = 140001;
+  std::vector<double> o, d;
+  uint64_t state = 88172645463325252ull;
+  auto next = [&] {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return static_cast<double>(state >> 11) * 0x1p-53;
+  };
+  for (size_t i = 0; i < n; ++i) {
+    o.insert(o.end(), {4 * next() - 2, 4 * next() - 2, 4 * next() - 3});
+    d.insert(d.end(), {0.0, -0.25, 0.9});
+  }
+  std::vector<uint8_t> grid(n), bvh(n);
+  for (const int threads : {1, 2}) {
+    s.SetLightGrid(LightGridUse::Always);
+    s.OccludedBatch(o.data(), d.data(), false, nullptr, 0, nullptr, n, threads, grid.data());
+    ASSERT_TRUE(s.LastBatchUsedLightGrid());
+    const size_t half = (n - 1 + 1) / 2;  // the check's rows 0..n-2 in two parts: [0, half), [half, n - 1)
+    for (const size_t row : {size_t{1}, half, half + 1, n - 1}) {
+      for (const bool signedZero : {false, true}) {
+        std::vector<double> mixed = d;
+        if (signedZero) mixed[3 * row] = -0.0;
+        else mixed[3 * row + 2] = std::nextafter(0.9, 1.0);
+        SCOPED_TRACE("row " + std::to_string(row) + (signedZero ? " -0" : " one ulp") + " threads " +
+                     std::to_string(threads));
+        s.SetLightGrid(LightGridUse::Always);
+        s.OccludedBatch(o.data(), mixed.data(), false, nullptr, 0, nullptr, n, threads, grid.data());
+        EXPECT_FALSE(s.LastBatchUsedLightGrid());
+        s.SetLightGrid(LightGridUse::Off);
+        s.OccludedBatch(o.data(), mixed.data(), false, nullptr, 0, nullptr, n, threads, bvh.data());
+        EXPECT_EQ(grid, bvh);
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -73,11 +73,56 @@ class Barrier {
   std::condition_variable cv_;
 };
 
+/// The (cell, triangle) pairs of one thread's part.
+struct Pair {
+  int32_t cell, tri;
+};
+
+/// One build thread's results, on cache lines of its own (the threads write theirs while the others
+/// write theirs).
+struct alignas(64) Part {
+  double lo[2], hi[2];
+  std::vector<Pair> pairs;
+  std::vector<int32_t> fill;    // per cell: its count of pairs, then its end in `sorted`
+  std::vector<int32_t> sorted;  // the pairs' triangles by cell (each cell's in pair order)
+  bool over;                    // more pairs than the whole grid may have
+};
+
 }  // namespace
+
+struct LightGrid::Work {
+  std::vector<Projected> proj;
+  std::vector<uint64_t> order, merged;
+  std::vector<LightGridEntry> made;
+  std::vector<Part> parts;
+
+  size_t Bytes() const {
+    size_t b = proj.capacity() * sizeof(Projected) + (order.capacity() + merged.capacity()) * sizeof(uint64_t) +
+               made.capacity() * sizeof(LightGridEntry) + parts.capacity() * sizeof(Part);
+    for (const Part& q : parts)
+      b += q.pairs.capacity() * sizeof(Pair) + (q.fill.capacity() + q.sorted.capacity()) * sizeof(int32_t);
+    return b;
+  }
+};
+
+LightGrid::LightGrid() = default;
+LightGrid::~LightGrid() = default;
+
+size_t LightGrid::HeldBytes() const {
+  return entryCapacity_ * sizeof(LightGridEntry) + start_.capacity() * sizeof(int32_t) + (work_ ? work_->Bytes() : 0);
+}
+
+void LightGrid::Release() {
+  work_.reset();
+  entries_.reset();
+  entryCount_ = entryCapacity_ = 0;
+  std::vector<int32_t>().swap(start_);
+  reach_ = -1;
+  nx_ = ny_ = 1;
+}
 
 bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t nt, double maxAbs,
                       double cellsPerTriangle, int threads) {
-  entries_.reset();
   entryCount_ = 0;
   start_.clear();
   reach_ = -1;
@@ -96,23 +141,22 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
 
   // The work in contiguous parts, one a thread (parts of the triangle list, then of the far-depth
   // order), in phases with the serial steps between them on thread 0; every part's result lands where
-  // the one-thread build puts it, so the grid is the same bytes for any thread count. The arrays are
-  // allocated in the order the serial build had (the entries, then `made`, last): in another order
-  // the heap's top was trimmed and refaulted by 1.5 MB more each batch on spheres (+11 % page faults,
-  // ~0.5 ms of a 18 ms one-thread batch; Round 7).
+  // the one-thread build puts it, so the grid is the same bytes for any thread count. Every array is
+  // kept in work_ (and entries_) for the next build: sized here, never shrunk.
   const int T = static_cast<int>(std::clamp<size_t>(nt / kBuildTrianglesPerThread, 1, static_cast<size_t>(std::max(1, threads))));
   auto part = [&](int t) { return nt * static_cast<size_t>(t) / static_cast<size_t>(T); };
-  struct Pair { int32_t cell, tri; };
-  struct Part {
-    double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf};
-    std::vector<Pair> pairs;
-    std::vector<int32_t> fill;  // per cell: its count of pairs, then the first slot it fills
-    bool over = false;          // more pairs than the whole grid may have
-  };
-  std::vector<Part> parts(static_cast<size_t>(T));
-  std::unique_ptr<Projected[]> proj(new Projected[nt]);
-  std::vector<uint64_t> order(nt);
-  std::vector<LightGridEntry> made;
+  if (!work_) work_.reset(new Work);
+  Work& kept = *work_;
+  kept.parts.resize(static_cast<size_t>(T));
+  kept.proj.resize(nt);
+  kept.order.resize(nt);
+  kept.merged.resize(nt);
+  kept.made.resize(nt);
+  std::vector<Part>& parts = kept.parts;
+  Projected* const proj = kept.proj.data();
+  uint64_t* const order = kept.order.data();
+  uint64_t* const merged = kept.merged.data();
+  LightGridEntry* const made = kept.made.data();
   const size_t maxPairs = kMaxEntriesPerTriangle * nt;
   double pad = 0, ch = 0;
   bool ok = true;
@@ -120,6 +164,9 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
 
   auto work = [&](int t) {
     Part& mine = parts[static_cast<size_t>(t)];
+    mine.pairs.clear();
+    mine.over = false;
+    double partLo[2] = {kInf, kInf}, partHi[2] = {-kInf, -kInf};
     // 1. Project the part's triangles: corners, box, far depth; its extent. Their keys, sorted:
     // triangles farthest toward the light first (far as ordered bits, then the index), so every cell
     // lists them in that order and a ray stops at the first entry no farther than its origin.
@@ -139,15 +186,19 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
       p.hi[1] = std::max({p.y[0], p.y[1], p.y[2]});
       p.far = FloatUp(far);
       for (int a = 0; a < 2; ++a) {
-        mine.lo[a] = std::min(mine.lo[a], p.lo[a]);
-        mine.hi[a] = std::max(mine.hi[a], p.hi[a]);
+        partLo[a] = std::min(partLo[a], p.lo[a]);
+        partHi[a] = std::max(partHi[a], p.hi[a]);
       }
       uint32_t b;
       std::memcpy(&b, &p.far, sizeof b);
       const uint32_t key = (b & 0x80000000u) ? ~b : (b | 0x80000000u);  // increasing with far
       order[i] = (static_cast<uint64_t>(~key) << 32) | static_cast<uint32_t>(i);
     }
-    std::sort(order.begin() + part(t), order.begin() + part(t + 1));
+    std::sort(order + part(t), order + part(t + 1));
+    for (int a = 0; a < 2; ++a) {
+      mine.lo[a] = partLo[a];
+      mine.hi[a] = partHi[a];
+    }
     barrier.Wait();
     if (t == 0) {
       // The extent, the pad, the cells; the sorted parts merged (the keys are distinct: one order).
@@ -171,8 +222,11 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
         invX_ = nx_ / w;
         invY_ = ny_ / h;
         ch = h / ny_;
-        for (int k = 1; k < T; ++k)
-          std::inplace_merge(order.begin(), order.begin() + part(k), order.begin() + part(k + 1));
+        // (std::merge into a kept array: inplace_merge takes a fresh buffer each time)
+        for (int k = 1; k < T; ++k) {
+          std::merge(order, order + part(k), order + part(k), order + part(k + 1), merged);
+          std::copy(merged, merged + part(k + 1), order);
+        }
       }
     }
     barrier.Wait();
@@ -213,7 +267,8 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
     barrier.Wait();
     if (t == 0) {
       // Too many entries (the one-thread build's check after every triangle, on the total: the
-      // count only grows); else each cell's slots, part 0's pairs first, then part 1's, ...
+      // count only grows); else where each cell's entries begin: part 0's pairs first, then part
+      // 1's, ...
       size_t total = 0;
       for (const Part& q : parts) {
         ok = ok && !q.over;
@@ -225,29 +280,56 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
         int32_t next = 0;
         for (size_t c = 0; c < cells; ++c) {
           start_[c] = next;
-          for (Part& q : parts) {
-            const int32_t m = q.fill[c];
-            q.fill[c] = next;
-            next += m;
-          }
+          for (const Part& q : parts) next += q.fill[c];
         }
         start_[cells] = next;
-        entries_.reset(new LightGridEntry[total]);
+        if (total > entryCapacity_) {
+          entries_.reset();  // the old block first: the new one may take its pages
+          entries_.reset(new LightGridEntry[total]);
+          entryCapacity_ = total;
+        }
         entryCount_ = total;
-        made.resize(nt);
       }
     }
     barrier.Wait();
     if (!ok) return;
-    // 3. The part's entries (boxes widened by the pad); then its pairs into their slots.
+    // 3. The part's entries (boxes widened by the pad); its pairs' triangles sorted by cell into an
+    // array of its own (a counting sort: fill becomes each cell's end in it). No thread writes a
+    // line another writes: scattering into the shared slots, the two threads' writes met in every
+    // cell and took twice the time.
     for (size_t i = part(t); i < part(t + 1); ++i) {
       const Projected& p = proj[i];
       made[i] = {{FloatDown(p.lo[0] - pad), FloatDown(p.lo[1] - pad), -FloatUp(p.hi[0] + pad), -FloatUp(p.hi[1] + pad)},
                  p.far, static_cast<int32_t>(i)};
     }
+    {
+      int32_t* const fill = mine.fill.data();
+      int32_t next = 0;
+      for (size_t c = 0; c < cells; ++c) {
+        const int32_t m = fill[c];
+        fill[c] = next;
+        next += m;
+      }
+      mine.sorted.resize(mine.pairs.size());
+      int32_t* const sorted = mine.sorted.data();
+      for (const Pair& q : mine.pairs) sorted[fill[static_cast<size_t>(q.cell)]++] = q.tri;
+    }
     barrier.Wait();
-    LightGridEntry* entries = entries_.get();
-    for (const Pair& q : mine.pairs) entries[mine.fill[static_cast<size_t>(q.cell)]++] = made[static_cast<size_t>(q.tri)];
+    // 4. The entries of a run of cells (about a T-th of all entries), written in order: per cell each
+    // part's run of triangles, part 0's first.
+    LightGridEntry* const entries = entries_.get();
+    const size_t total = entryCount_;
+    auto firstCell = [&](int k) {
+      const int32_t from = static_cast<int32_t>(total * static_cast<size_t>(k) / static_cast<size_t>(T));
+      return k == 0 ? size_t{0} : static_cast<size_t>(std::lower_bound(start_.begin(), start_.end() - 1, from) - start_.begin());
+    };
+    const size_t c0 = firstCell(t), c1 = t + 1 == T ? cells : firstCell(t + 1);
+    LightGridEntry* out = entries + start_[c0];
+    for (size_t c = c0; c < c1; ++c)
+      for (const Part& q : parts) {
+        const int32_t* run = q.sorted.data();
+        for (int32_t k = c == 0 ? 0 : q.fill[c - 1], end = q.fill[c]; k < end; ++k) *out++ = made[static_cast<size_t>(run[k])];
+      }
   };
 
   if (T == 1) {
@@ -261,7 +343,6 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
   }
   if (!ok) {
     start_.clear();
-    entries_.reset();
     entryCount_ = 0;
     nx_ = ny_ = 1;
     return false;

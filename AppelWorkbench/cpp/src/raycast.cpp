@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -319,12 +320,28 @@ void RayScene::IntersectBatch(const double* o, const double* d, const double* tM
   });
 }
 
+struct LightGridKeep {
+  std::mutex mu;
+  LightGrid grid;
+};
+
+RayScene::RayScene() : gridKeep_(new LightGridKeep) {}
+RayScene::~RayScene() = default;
+RayScene::RayScene(RayScene&&) noexcept = default;
+RayScene& RayScene::operator=(RayScene&&) noexcept = default;
+
 namespace {
 
 /// Whether rows 1..n-1 of the n x 3 directions hold row 0's bits (signed zeros and NaNs apart): then,
 /// and only then, every row equals the one before it, i.e. the array equals itself shifted by a row.
-bool SameDirections(const double* d, size_t n) {
-  return n < 2 || std::memcmp(d + 3, d, 3 * (n - 1) * sizeof(double)) == 0;
+/// Compared in parts on up to `threads` threads (a 1M-ray batch's 24 MB took ~1 ms on one).
+bool SameDirections(const double* d, size_t n, int threads) {
+  if (n < 2) return true;
+  const int64_t rows = static_cast<int64_t>(n - 1);
+  const int64_t part = std::max<int64_t>(kChunk, (rows + threads - 1) / std::max(1, threads));
+  return ForChunks(rows, threads, [&](int64_t b, int64_t e) {
+    return static_cast<int64_t>(std::memcmp(d + 3 * (b + 1), d + 3 * b, 3 * static_cast<size_t>(e - b) * sizeof(double)) != 0);
+  }, part, 16 * kRaysPerThread) == 0;
 }
 
 }  // namespace
@@ -340,15 +357,23 @@ void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, co
   const bool gridWanted =
       lightGrid_ == LightGridUse::Always ||
       (lightGrid_ == LightGridUse::Auto && trees.packets && n >= kGridRaysPerTriangle * prims_.size());
-  if (!toTarget && n > 0 && gridWanted && SameDirections(d, n)) {
+  if (!toTarget && n > 0 && gridWanted && SameDirections(d, n, threads)) {
     const ShearedRay dir(Point3(0, 0, 0), Vector3(d[0], d[1], d[2]));
-    appel::LightGrid grid;
-    if (grid.Build(dir, prims_.data(), prims_.size(), maxAbs_, LightGrid::kCellsPerTriangle, threads)) {
+    // The scene's kept grid memory, or (another batch has it; a moved-from scene) a grid of this call's own.
+    std::unique_lock<std::mutex> keep;
+    if (gridKeep_) keep = std::unique_lock<std::mutex>(gridKeep_->mu, std::try_to_lock);
+    LightGrid own;
+    LightGrid& grid = keep.owns_lock() ? gridKeep_->grid : own;
+    const bool built = grid.Build(dir, prims_.data(), prims_.size(), maxAbs_, LightGrid::kCellsPerTriangle, threads);
+    if (built) {
       auto* gridRange = isa_ == RayIsa::Avx2 ? &avx2::OccludedGridRange : &sse2::OccludedGridRange;
       ForChunks(static_cast<int64_t>(n), threads, [&](int64_t b, int64_t e) {
         gridRange(trees, grid, prims_.data(), dir, o, d, exclude, excludeCols, pError, b, e, out);
         return int64_t{0};
       });
+    }
+    if (grid.HeldBytes() > kLightGridKeepBytes) grid.Release();
+    if (built) {
       lastPackets_ = 0;
       lastGrid_ = true;
       return;

@@ -58,6 +58,11 @@ inline float FloatUp(double x) {
 /// the product keep exactly. Tests: test_lightgrid.cpp (with the pad at zero they fail).
 class LightGrid {
  public:
+  LightGrid();
+  ~LightGrid();
+  LightGrid(const LightGrid&) = delete;
+  LightGrid& operator=(const LightGrid&) = delete;
+
   /// The grid for rays of direction ray.d (ray: ShearedRay::Set for it, the origin unused) over
   /// triangles tris[0..nt). maxAbs: the largest |coordinate| of the triangles. Returns false (the
   /// caller keeps the BVH) when the grid would be poor: a direction that is not finite or has no
@@ -100,6 +105,13 @@ class LightGrid {
   int32_t CellsY() const { return ny_; }
   /// Bytes the grid holds (cells and entries).
   size_t Bytes() const { return entryCount_ * sizeof(LightGridEntry) + start_.size() * sizeof(int32_t); }
+  /// Bytes kept for the next Build: the entries' and cells' capacity and the build's work arrays. A
+  /// grid built again reuses them, so a batch after the first takes no fresh pages (on the bench
+  /// scenes the build's ~5 MB of fresh pages were up to 1.8 ms of page faults a batch, more than the
+  /// build's own work, and two threads faulting contend in the kernel).
+  size_t HeldBytes() const;
+  /// Gives every byte back; the grid is empty (as after a failed Build).
+  void Release();
 
   static constexpr double kCellsPerTriangle = 1;  // tuned on the bench scenes (Round 6)
   static constexpr size_t kMaxEntriesPerTriangle = 24;
@@ -122,7 +134,9 @@ class LightGrid {
   int32_t nx_ = 1, ny_ = 1;
   std::vector<int32_t> start_;  // cell c's entries: [start_[c], start_[c + 1])
   std::unique_ptr<LightGridEntry[]> entries_;  // not zeroed first: every slot is written
-  size_t entryCount_ = 0;
+  size_t entryCount_ = 0, entryCapacity_ = 0;
+  struct Work;                   // the build's arrays, kept for the next build (lightgrid.cpp)
+  std::unique_ptr<Work> work_;
 };
 
 }  // namespace appel

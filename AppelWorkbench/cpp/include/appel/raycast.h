@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -163,9 +164,15 @@ constexpr size_t kRayOutputKeepBytes = size_t{128} << 20;  // one 1M-ray eye bat
 /// The bytes of freed large buffers kept now (tests).
 size_t KeptRayOutputBytes();
 
+struct LightGridKeep;
+
 /// The scene for ray queries: triangles with face ids, the BVH, and one unit normal per face.
 class RayScene {
  public:
+  RayScene();
+  ~RayScene();
+  RayScene(RayScene&&) noexcept;
+  RayScene& operator=(RayScene&&) noexcept;
   /// vertices (nv*3), triangles (nt*3) indices, triFace (nt) face id per triangle (>= 0).
   Status Build(const double* vertices, size_t nv, const int32_t* triangles, const int32_t* triFace, size_t nt);
 
@@ -232,6 +239,12 @@ class RayScene {
   double maxAbs_ = 0;                  // the largest |coordinate| of a corner
   std::vector<Vector3> faceNormal_;
   size_t triangleCount_ = 0;
+  // The light-space grid's memory, kept between batches (a batch that finds it in use builds its own):
+  // the grid is built afresh every batch, into pages the last one faulted in.
+  std::unique_ptr<LightGridKeep> gridKeep_;
 };
+/// A scene keeps its light-space grid's memory for the next batch up to this size (a scene of ~16 k
+/// triangles keeps ~5 MB; one of 1M triangles gives its grid back after each batch).
+constexpr size_t kLightGridKeepBytes = size_t{64} << 20;
 
 }  // namespace appel
