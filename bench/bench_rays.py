@@ -11,7 +11,10 @@ import argparse
 import json
 import os
 import platform
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 
 # numpy's BLAS threads spin-wait after each product (e.g. the shadow origins' n @ LIGHT) and the
@@ -140,6 +143,48 @@ def bench_scene(name, scene, size, repeat):
     return row
 
 
+class TwoThreadProbe:
+    """bench/two_threads.c, built once: what the machine gives a second thread right now (a
+    compute-bound and an L2-bound loop, nothing shared). On this VM it moves between ~1.5x and 2.0x
+    within minutes, and no program's 2-thread scaling beats it, so each row records it beside ours."""
+
+    def __init__(self):
+        self.exe, self.error = None, None
+        cc = shutil.which("cc") or shutil.which("gcc")
+        if cc is None:
+            self.error = "no C compiler"
+            return
+        self._dir = tempfile.mkdtemp(prefix="appel-two-threads-")
+        exe = os.path.join(self._dir, "two_threads")
+        r = subprocess.run([cc, "-O2", "-mavx2", "-mfma", "-pthread", os.path.join(ROOT, "bench", "two_threads.c"),
+                            "-o", exe], capture_output=True, text=True)
+        if r.returncode != 0:
+            self.error = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "compile failed"
+        else:
+            self.exe = exe
+
+    def measure(self, reps=3):
+        if self.exe is None:
+            return {"error": self.error}
+        r = subprocess.run([self.exe, str(reps)], capture_output=True, text=True)
+        return json.loads(r.stdout) if r.returncode == 0 else {"error": r.stderr.strip()[-200:]}
+
+    def close(self):
+        if self.exe is not None:
+            shutil.rmtree(self._dir, ignore_errors=True)
+
+
+def with_machine(row, before, after):
+    """The machine's 2-thread ratios around a row's runs, and our scaling as a share of the FMA one."""
+    row["machine_two_threads_before"], row["machine_two_threads_after"] = before, after
+    fma = [m["fma"]["ratio_median"] for m in (before, after) if "fma" in m]
+    if fma:
+        row["machine_fma_2t_ratio"] = float(np.mean(fma))
+        for kind in ("eye", "shadow"):
+            row[f"{kind}_scaling_2t_of_machine"] = row[f"{kind}_scaling_2t"] / row["machine_fma_2t_ratio"]
+    return row
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=1024, help="eye rays per side (default 1024 x 1024)")
@@ -148,9 +193,17 @@ def main(argv=None):
     ap.add_argument("--skip-as1", action="store_true")
     args = ap.parse_args(argv)
     load_before = os.getloadavg()
-    rows = [bench_scene("spheres-16k", spheres_scene(), args.size, args.repeat)]
+    probe = TwoThreadProbe()
+    scenes = [("spheres-16k", spheres_scene)]
     if not args.skip_as1 and os.path.exists(AS1):
-        rows.append(bench_scene("as1-oc-214", as1_scene(), args.size, args.repeat))
+        scenes.append(("as1-oc-214", as1_scene))
+    rows, before = [], probe.measure()
+    for name, make in scenes:
+        row = bench_scene(name, make(), args.size, args.repeat)
+        after = probe.measure()
+        rows.append(with_machine(row, before, after))
+        before = after
+    probe.close()
     result = {
         "what": "ray engine (double, watertight, SAH BVH collapsed to 4-wide, packets of 16 coherent rays in 4 x 4 "
                 "tiles of the roster's rows, incoherent ones as halves and quads, per-ray setup four rays at a time, "
@@ -171,6 +224,10 @@ def main(argv=None):
               f"eye {r['eye_mrays_per_cpu_s_1t']:.2f} shadow {r['shadow_mrays_per_cpu_s_1t']:.2f}, embreex eye "
               f"{r['embreex_eye_mrays_per_cpu_s']:.2f} shadow {r['embreex_shadow_mrays_per_cpu_s']:.2f} | "
               f"face agreement {r['face_agreement_all_spots']:.4f}")
+        if "machine_fma_2t_ratio" in r:
+            print(f"{'':>12} 2-thread scaling: eye {r['eye_scaling_2t']:.2f}x, shadow {r['shadow_scaling_2t']:.2f}x; "
+                  f"the machine gave two threads {r['machine_fma_2t_ratio']:.2f}x (bench/two_threads.c, before and "
+                  f"after), so eye {r['eye_scaling_2t_of_machine']:.2f}, shadow {r['shadow_scaling_2t_of_machine']:.2f} of it")
     print(f"load average before {load_before}, after {os.getloadavg()}; wrote {args.out}")
 
 
