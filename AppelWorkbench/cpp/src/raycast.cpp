@@ -256,24 +256,58 @@ namespace {
 /// Calls run(begin, end) for chunks of [0, count), on up to `threads` threads; returns the sum of
 /// what the calls return.
 /// (chunk and perThread: the chunk size and the least work worth a thread, in the caller's units.)
+///
+/// The chunks are shared out in n contiguous regions, one a thread, each taken from its front by its
+/// thread; a thread done with its own takes chunks from the back of the others' (one atomic word a
+/// region: chunks taken from the front in its low half, from the back in its high half). So each
+/// thread reads its rays and writes its answers as one stream while the others keep out of its
+/// lines until the end; the chunks are the same for any n.
 template <typename Run>
 int64_t ForChunks(int64_t count, int threads, const Run& run, int64_t chunk = kChunk,
                   int64_t perThread = kRaysPerThread) {
   const int64_t useful = std::max<int64_t>(1, count / perThread);
   const int n = static_cast<int>(std::min<int64_t>(std::max(1, threads), useful));
-  std::atomic<int64_t> next{0};
-  auto work = [&]() {
+  const int64_t chunks = (count + chunk - 1) / chunk;
+  if (n == 1) {
     int64_t sum = 0;
-    for (int64_t c; (c = next.fetch_add(chunk, std::memory_order_relaxed)) < count;)
-      sum += run(c, std::min(count, c + chunk));
+    for (int64_t c = 0; c < count; c += chunk) sum += run(c, std::min(count, c + chunk));
+    return sum;
+  }
+  struct alignas(64) Region {
+    int64_t first = 0, size = 0;       // its chunks: [first, first + size)
+    std::atomic<uint64_t> taken{0};    // (from the back << 32) | from the front
+  };
+  std::vector<Region> regions(static_cast<size_t>(n));
+  for (int r = 0; r < n; ++r) {
+    regions[r].first = chunks * r / n;
+    regions[r].size = chunks * (r + 1) / n - regions[r].first;
+  }
+  auto runChunk = [&](int64_t k) { return run(k * chunk, std::min(count, (k + 1) * chunk)); };
+  auto work = [&](int self) {
+    int64_t sum = 0;
+    Region& own = regions[static_cast<size_t>(self)];
+    for (;;) {
+      const uint64_t t = own.taken.fetch_add(1, std::memory_order_relaxed);
+      const int64_t front = static_cast<int64_t>(t & 0xffffffffu), back = static_cast<int64_t>(t >> 32);
+      if (front + back >= own.size) break;
+      sum += runChunk(own.first + front);
+    }
+    for (int step = 1; step < n; ++step) {
+      Region& other = regions[static_cast<size_t>((self + step) % n)];
+      for (;;) {
+        const uint64_t t = other.taken.fetch_add(uint64_t{1} << 32, std::memory_order_relaxed);
+        const int64_t front = static_cast<int64_t>(t & 0xffffffffu), back = static_cast<int64_t>(t >> 32);
+        if (front + back >= other.size) break;
+        sum += runChunk(other.first + other.size - 1 - back);
+      }
+    }
     return sum;
   };
-  if (n == 1) return work();
   std::vector<int64_t> sums(n, 0);
   std::vector<std::thread> pool;
   pool.reserve(n - 1);
-  for (int k = 1; k < n; ++k) pool.emplace_back([&, k] { sums[k] = work(); });
-  sums[0] = work();
+  for (int k = 1; k < n; ++k) pool.emplace_back([&, k] { sums[k] = work(k); });
+  sums[0] = work(0);
   for (std::thread& th : pool) th.join();
   int64_t total = 0;
   for (int64_t s : sums) total += s;
