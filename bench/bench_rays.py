@@ -86,7 +86,12 @@ def best_of(fn, repeat):
     return best, best_cpu, out
 
 
-def bench_scene(name, scene, size, repeat):
+def bench_scene(name, scene, size, repeat, rounds=3):
+    """One scene's row. `rounds` rounds, each ours (eye and shadow, 1 then 2 threads, best of
+    `repeat`) and then embreex (best of `repeat`); every figure is the best over the rounds. This
+    VM's single-thread speed moves between phases seconds long (the same eye batch 12-19 Mrays/s
+    within a minute), so one block of ours and one of embreex could compare two phases; rounds let
+    each side meet the fast one."""
     c = scene.center()
     camera = Camera.perspective(c + 3.0 * scene.radius() * np.array([0.55, -0.65, 0.52]), c)
     o, d = eye_rays(scene, camera, size)
@@ -94,13 +99,9 @@ def bench_scene(name, scene, size, repeat):
     rays = RayScene(scene)
     build = time.perf_counter() - t0
     row = {"scene": name, "triangles": int(len(scene.triangles)), "eye_rays": int(len(o)),
-           "bvh_build_s": build, "bvh_depth": rays.bvh_depth, "traversal": rays.traversal, "isa": rays.isa}
-    # All 1-thread runs first (the core now starts std::threads per batch, which do not spin after
-    # it, but numpy's or another library's idle workers could still be counted in a following
-    # 1-thread run's process CPU time).
-    t, cpu, hits = best_of(lambda: rays.first_hit(o, d, threads=1), repeat)
-    row["eye_mrays_s_1t"] = len(o) / t / 1e6
-    row["eye_mrays_per_cpu_s_1t"] = len(o) / cpu / 1e6
+           "bvh_build_s": build, "bvh_depth": rays.bvh_depth, "traversal": rays.traversal, "isa": rays.isa,
+           "rounds": rounds}
+    hits = rays.first_hit(o, d, threads=2)
     on = hits.hit
     row["eye_hit_fraction"] = float(on.mean())
     # Shadow rays from every hit toward a distant light; the same offset origins for both engines
@@ -110,25 +111,42 @@ def bench_scene(name, scene, size, repeat):
     so = hits.point[on] + 1e-4 * scene.radius() * n
     sd = np.broadcast_to(LIGHT, so.shape).copy()
     ex = hits.face[on]
-    for th in (1, 2):
-        if th == 2:
-            t, cpu, _ = best_of(lambda: rays.first_hit(o, d, threads=2), repeat)
-            row["eye_mrays_s_2t"] = len(o) / t / 1e6
-            row["eye_mrays_per_cpu_s_2t"] = len(o) / cpu / 1e6
-        t, cpu, occ = best_of(lambda: rays.occluded(so, directions=sd, exclude=ex, threads=th), repeat)
-        row[f"shadow_mrays_s_{th}t"] = len(so) / t / 1e6
-        row[f"shadow_mrays_per_cpu_s_{th}t"] = len(so) / cpu / 1e6
+    best = {}
+
+    def keep(key, t, cpu):
+        w, c0 = best.get(key, (np.inf, np.inf))
+        best[key] = (min(w, t), min(c0, cpu))
+
+    occ = None
+    emb = None
+    for _ in range(rounds):
+        # 1-thread runs before 2-thread ones within a round (the core starts std::threads per batch,
+        # which do not spin after it, but another library's idle workers could still be counted in a
+        # following 1-thread run's process CPU time).
+        for th in (1, 2):
+            t, cpu, _ = best_of(lambda: rays.first_hit(o, d, threads=th), repeat)
+            keep(f"eye_{th}t", t, cpu)
+            t, cpu, occ = best_of(lambda: rays.occluded(so, directions=sd, exclude=ex, threads=th), repeat)
+            keep(f"shadow_{th}t", t, cpu)
+        e = embree_rays(scene, o, d, so, sd, repeat=repeat)
+        for kind in ("eye", "shadow"):
+            keep(f"embreex_{kind}", float(e[f"{kind}_s"]), float(e[f"{kind}_cpu_s"]))
+        if emb is None:
+            emb = e
+        row["embreex_build_s"] = min(row.get("embreex_build_s", np.inf), float(e["build_s"]))
+    for kind, count in (("eye", len(o)), ("shadow", len(so))):
+        for th in (1, 2):
+            t, cpu = best[f"{kind}_{th}t"]
+            row[f"{kind}_mrays_s_{th}t"] = count / t / 1e6
+            row[f"{kind}_mrays_per_cpu_s_{th}t"] = count / cpu / 1e6
+        t, cpu = best[f"embreex_{kind}"]
+        row[f"embreex_{kind}_mrays_s"] = count / t / 1e6
+        row[f"embreex_{kind}_mrays_per_cpu_s"] = count / cpu / 1e6
     row["shadow_light_grid"] = rays.used_light_grid
     row["shadow_rays"] = int(len(so))
     row["shadow_occluded_fraction"] = float(occ.mean())
     row["eye_scaling_2t"] = row["eye_mrays_s_2t"] / row["eye_mrays_s_1t"]
     row["shadow_scaling_2t"] = row["shadow_mrays_s_2t"] / row["shadow_mrays_s_1t"]
-    emb = embree_rays(scene, o, d, so, sd, repeat=repeat)
-    row["embreex_build_s"] = float(emb["build_s"])
-    row["embreex_eye_mrays_s"] = len(o) / float(emb["eye_s"]) / 1e6
-    row["embreex_shadow_mrays_s"] = len(so) / float(emb["shadow_s"]) / 1e6
-    row["embreex_eye_mrays_per_cpu_s"] = len(o) / float(emb["eye_cpu_s"]) / 1e6
-    row["embreex_shadow_mrays_per_cpu_s"] = len(so) / float(emb["shadow_cpu_s"]) / 1e6
     row["ratio_eye_per_cpu_vs_embreex"] = row["eye_mrays_per_cpu_s_1t"] / row["embreex_eye_mrays_per_cpu_s"]
     row["ratio_shadow_per_cpu_vs_embreex"] = row["shadow_mrays_per_cpu_s_1t"] / row["embreex_shadow_mrays_per_cpu_s"]
     row["ratio_eye_1t_vs_embreex"] = row["eye_mrays_s_1t"] / row["embreex_eye_mrays_s"]
@@ -190,6 +208,7 @@ def main(argv=None):
     ap.add_argument("--size", type=int, default=1024, help="eye rays per side (default 1024 x 1024)")
     ap.add_argument("--repeat", type=int, default=5, help="best of this many runs (the machine is shared)")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "rays.json"))
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of ours then embreex; each figure the best over them")
     ap.add_argument("--skip-as1", action="store_true")
     args = ap.parse_args(argv)
     load_before = os.getloadavg()
@@ -199,7 +218,7 @@ def main(argv=None):
         scenes.append(("as1-oc-214", as1_scene))
     rows, before = [], probe.measure()
     for name, make in scenes:
-        row = bench_scene(name, make(), args.size, args.repeat)
+        row = bench_scene(name, make(), args.size, args.repeat, args.rounds)
         after = probe.measure()
         rows.append(with_machine(row, before, after))
         before = after
@@ -213,7 +232,7 @@ def main(argv=None):
         "when_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                     "loadavg_before": load_before, "loadavg_after": os.getloadavg()},
-        "size": args.size, "repeat": args.repeat, "rows": rows,
+        "size": args.size, "repeat": args.repeat, "rounds": args.rounds, "rows": rows,
     }
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     atomic_write(args.out, json.dumps(result, indent=2) + "\n")
