@@ -1,6 +1,8 @@
 // The depth grid is a conservative filter: every triangle that a segment passes within its depth window must be reported.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "appel/depthgrid.h"
@@ -157,6 +159,37 @@ std::array<int, 3> FlatTriangleReports(double zt) {
   std::vector<uint32_t> at(g.MaxPerCell());
   r[2] = static_cast<int>(g.CollectPoint(1.0, 1.0, zt, at.data()));  // reaches depth zt: needs zhi >= zt
   return r;
+}
+
+TEST(DepthGrid, APointQueryReachesAnEntryAtItsTopExactly) {
+  // CollectPoint keeps the triangles whose depth range "reaches zmin", equality included. For a flat
+  // triangle the deepest point query that still reports it is then at the entry's top, a float, and the
+  // next double above that float reports nothing. Were the test zhi > zmin, the deepest query reporting
+  // it would be the double just below the float (this fails so).
+  for (const double zt : {0.3, 0.7, 1.0, -2.5, 1e-3, 123.456, -7e-5}) {
+    const std::vector<Point3> sv = {Point3(0, 0, zt), Point3(4, 0, zt), Point3(0, 4, zt)};
+    const std::vector<std::array<int32_t, 3>> tri = {{0, 1, 2}};
+    const Vector3 n = Cross(sv[1] - sv[0], sv[2] - sv[0]);
+    const std::vector<std::array<double, 5>> plane = {{n.x, n.y, n.z, Dot(n, sv[0] - Point3()), std::fabs(n.z)}};
+    DepthGrid g;
+    g.Build(sv, tri, {0}, plane, 0.0, 1e-9, 1.0);
+    std::vector<uint32_t> out(g.MaxPerCell() + 1);
+    auto reports = [&](double z) { return g.CollectPoint(1.0, 1.0, z, out.data()) == 1; };
+    ASSERT_TRUE(reports(zt)) << zt;
+    // The floats from just below zt upward: the last one reported is the entry's top.
+    float f = std::nextafter(static_cast<float>(zt), -std::numeric_limits<float>::infinity());
+    float top = f;
+    bool seen = false;
+    for (int k = 0; k < 12; ++k, f = std::nextafter(f, std::numeric_limits<float>::infinity()))
+      if (reports(f)) {
+        top = f;
+        seen = true;
+      }
+    ASSERT_TRUE(seen) << zt;
+    EXPECT_GE(static_cast<double>(top), zt);
+    EXPECT_FALSE(reports(std::nextafter(static_cast<double>(top), std::numeric_limits<double>::infinity()))) << zt;
+    EXPECT_FALSE(reports(static_cast<double>(std::nextafter(top, std::numeric_limits<float>::infinity())))) << zt;
+  }
 }
 
 TEST(DepthGrid, RoundsEachEntrysDepthOutwardToFloat) {
