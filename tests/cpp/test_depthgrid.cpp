@@ -140,15 +140,20 @@ TEST(DepthGrid, ReportsEachTriangleOnceFromItsMostCrowdedCell) {
   EXPECT_GT(required, 2000);  // the fan's slivers meet most queries through it
 }
 
-/// How many times a flat triangle at depth zt, gridded with no margin, is reported by a window ending
-/// at zt, by one starting at zt and by a point query at zt (each must be once: its float range reaches zt).
-std::array<int, 3> FlatTriangleReports(double zt) {
+/// A flat triangle at depth zt over (0, 0)-(4, 0)-(0, 4), gridded with no margin, into g.
+void FlatTriangleGrid(double zt, DepthGrid* g) {
   const std::vector<Point3> sv = {Point3(0, 0, zt), Point3(4, 0, zt), Point3(0, 4, zt)};
   const std::vector<std::array<int32_t, 3>> tri = {{0, 1, 2}};
   const Vector3 n = Cross(sv[1] - sv[0], sv[2] - sv[0]);
   const std::vector<std::array<double, 5>> plane = {{n.x, n.y, n.z, Dot(n, sv[0] - Point3()), std::fabs(n.z)}};
+  g->Build(sv, tri, {0}, plane, 0.0, 1e-9, 1.0);
+}
+
+/// How many times a flat triangle at depth zt, gridded with no margin, is reported by a window ending
+/// at zt, by one starting at zt and by a point query at zt (each must be once: its float range reaches zt).
+std::array<int, 3> FlatTriangleReports(double zt) {
   DepthGrid g;
-  g.Build(sv, tri, {0}, plane, 0.0, 1e-9, 1.0);
+  FlatTriangleGrid(zt, &g);
   const Point3 a(0.5, 0.5, zt), b(1.5, 1.0, zt);
   std::array<int, 3> r = {0, 0, 0};
   const double w = std::max(1e-3, 1e-3 * std::fabs(zt));
@@ -167,12 +172,8 @@ TEST(DepthGrid, APointQueryReachesAnEntryAtItsTopExactly) {
   // next double above that float reports nothing. Were the test zhi > zmin, the deepest query reporting
   // it would be the double just below the float (this fails so).
   for (const double zt : {0.3, 0.7, 1.0, -2.5, 1e-3, 123.456, -7e-5}) {
-    const std::vector<Point3> sv = {Point3(0, 0, zt), Point3(4, 0, zt), Point3(0, 4, zt)};
-    const std::vector<std::array<int32_t, 3>> tri = {{0, 1, 2}};
-    const Vector3 n = Cross(sv[1] - sv[0], sv[2] - sv[0]);
-    const std::vector<std::array<double, 5>> plane = {{n.x, n.y, n.z, Dot(n, sv[0] - Point3()), std::fabs(n.z)}};
     DepthGrid g;
-    g.Build(sv, tri, {0}, plane, 0.0, 1e-9, 1.0);
+    FlatTriangleGrid(zt, &g);
     std::vector<uint32_t> out(g.MaxPerCell() + 1);
     auto reports = [&](double z) { return g.CollectPoint(1.0, 1.0, z, out.data()) == 1; };
     ASSERT_TRUE(reports(zt)) << zt;

@@ -234,6 +234,19 @@ Mesh SpheresMesh() {
 /// into fans), coplanar runs at one height (equal far depths toward +z).
 Mesh SliverMesh() { return RandomMesh("slivers", 1968214, 6000, 3, 5, 7); }
 
+/// Whether two grids are the same bytes: cells, origin, scales, reach, cell starts, every entry.
+::testing::AssertionResult SameGrid(const LightGrid& a, const LightGrid& b) {
+  if (a.CellsX() != b.CellsX() || a.CellsY() != b.CellsY()) return ::testing::AssertionFailure() << "cell counts";
+  if (a.X0() != b.X0() || a.Y0() != b.Y0() || a.InvX() != b.InvX() || a.InvY() != b.InvY())
+    return ::testing::AssertionFailure() << "origin or cell scale";
+  if (a.Reach() != b.Reach()) return ::testing::AssertionFailure() << "reach";
+  if (a.Starts() != b.Starts()) return ::testing::AssertionFailure() << "cell starts";
+  if (a.EntryCount() != b.EntryCount() || a.Bytes() != b.Bytes()) return ::testing::AssertionFailure() << "entry count";
+  if (a.EntryCount() && std::memcmp(a.Entries(), b.Entries(), a.EntryCount() * sizeof(LightGridEntry)) != 0)
+    return ::testing::AssertionFailure() << "entries";
+  return ::testing::AssertionSuccess();
+}
+
 TEST(LightGrid, BuildsTheSameBytesOnAnyNumberOfThreads) {
   // Fails on any difference between the one-thread grid and one built by 2, 3, 4 or 7 threads: the
   // cells, every entry's bytes (box, far depth, triangle) and each cell's order; also a refused grid
@@ -255,18 +268,8 @@ TEST(LightGrid, BuildsTheSameBytesOnAnyNumberOfThreads) {
                        std::to_string(threads));
           LightGrid g;
           ASSERT_EQ(g.Build(setup, tris.data(), tris.size(), m.MaxAbs(), cells, threads), built);
-          ASSERT_EQ(g.CellsX(), one.CellsX());
-          ASSERT_EQ(g.CellsY(), one.CellsY());
-          ASSERT_EQ(g.X0(), one.X0());
-          ASSERT_EQ(g.Y0(), one.Y0());
-          ASSERT_EQ(g.InvX(), one.InvX());
-          ASSERT_EQ(g.InvY(), one.InvY());
-          ASSERT_EQ(g.Reach(), one.Reach());
-          ASSERT_EQ(g.Starts(), one.Starts());
-          ASSERT_EQ(g.EntryCount(), one.EntryCount());
-          if (!built) continue;
-          ASSERT_GT(g.EntryCount(), tris.size() / 2);
-          EXPECT_EQ(std::memcmp(g.Entries(), one.Entries(), g.EntryCount() * sizeof(LightGridEntry)), 0);
+          ASSERT_TRUE(SameGrid(g, one));
+          if (built) ASSERT_GT(g.EntryCount(), tris.size() / 2);
         }
       }
     }
@@ -303,16 +306,8 @@ TEST(LightGrid, ABuildIntoAKeptGridIsAFreshGrid) {
     const bool built = fresh.Build(setup, tris.data(), tris.size(), m.MaxAbs(), cells, threads);
     ASSERT_EQ(kept.Build(setup, tris.data(), tris.size(), m.MaxAbs(), cells, threads), built);
     ++(built ? builds : refused);
-    ASSERT_EQ(kept.CellsX(), fresh.CellsX());
-    ASSERT_EQ(kept.CellsY(), fresh.CellsY());
-    ASSERT_EQ(kept.X0(), fresh.X0());
-    ASSERT_EQ(kept.InvY(), fresh.InvY());
-    ASSERT_EQ(kept.Reach(), fresh.Reach());
-    ASSERT_EQ(kept.Starts(), fresh.Starts());
-    ASSERT_EQ(kept.EntryCount(), fresh.EntryCount());
-    ASSERT_EQ(kept.Bytes(), fresh.Bytes());
+    ASSERT_TRUE(SameGrid(kept, fresh));
     ASSERT_GE(kept.HeldBytes(), kept.Bytes());
-    if (built) EXPECT_EQ(std::memcmp(kept.Entries(), fresh.Entries(), kept.EntryCount() * sizeof(LightGridEntry)), 0);
   }
   EXPECT_GT(builds, 20);
   EXPECT_GT(refused, 0);
@@ -443,15 +438,10 @@ TEST(LightGrid, ADirectionOffByABitAnywhereInALargeBatchKeepsTheBvh) {
   ASSERT_EQ(s.Build(m.v.data(), m.v.size() / 3, m.t.data(), m.f.data(), m.Triangles()), Status::Ok);
   const size_t n = 140001;
   std::vector<double> o, d;
-  uint64_t state = 88172645463325252ull;
-  auto next = [&] {
-    state ^= state << 13;
-    state ^= state >> 7;
-    state ^= state << 17;
-    return static_cast<double>(state >> 11) * 0x1p-53;
-  };
+  std::mt19937_64 rng(88172645);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
   for (size_t i = 0; i < n; ++i) {
-    o.insert(o.end(), {4 * next() - 2, 4 * next() - 2, 4 * next() - 3});
+    o.insert(o.end(), {4 * u(rng) - 2, 4 * u(rng) - 2, 4 * u(rng) - 3});
     d.insert(d.end(), {0.0, -0.25, 0.9});
   }
   std::vector<uint8_t> grid(n), bvh(n);

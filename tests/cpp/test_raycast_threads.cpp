@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -21,13 +22,9 @@ TEST(RayThreads, EveryRayIsTracedOnceOnAnyNumberOfThreads) {
   // chunk is skipped, or one is traced twice into another's place.
   GridCube cube(6);
   RayScene s = cube.Scene();
-  uint64_t state = 0x9E3779B97F4A7C15ull;
-  auto next = [&] {
-    state ^= state << 13;
-    state ^= state >> 7;
-    state ^= state << 17;
-    return static_cast<double>(state >> 11) * 0x1p-53;
-  };
+  std::mt19937_64 rng(0x9E3779B9);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto next = [&] { return u(rng); };
   for (const size_t n : {size_t{1}, size_t{255}, size_t{257}, size_t{4095}, size_t{8193}, size_t{9000}, size_t{70001}}) {
     std::vector<double> o, d;
     for (size_t i = 0; i < n; ++i) {
