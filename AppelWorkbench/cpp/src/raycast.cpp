@@ -282,24 +282,19 @@ int64_t ForChunks(int64_t count, int threads, const Run& run, int64_t chunk = kC
     regions[r].first = chunks * r / n;
     regions[r].size = chunks * (r + 1) / n - regions[r].first;
   }
-  auto runChunk = [&](int64_t k) { return run(k * chunk, std::min(count, (k + 1) * chunk)); };
+  // The next chunk of region r, from its front (its own thread) or its back (the others); -1 when
+  // none is left.
+  auto claim = [](Region& r, bool fromBack) -> int64_t {
+    const uint64_t t = r.taken.fetch_add(fromBack ? uint64_t{1} << 32 : 1, std::memory_order_relaxed);
+    const int64_t front = static_cast<int64_t>(t & 0xffffffffu), back = static_cast<int64_t>(t >> 32);
+    if (front + back >= r.size) return -1;
+    return fromBack ? r.first + r.size - 1 - back : r.first + front;
+  };
   auto work = [&](int self) {
     int64_t sum = 0;
-    Region& own = regions[static_cast<size_t>(self)];
-    for (;;) {
-      const uint64_t t = own.taken.fetch_add(1, std::memory_order_relaxed);
-      const int64_t front = static_cast<int64_t>(t & 0xffffffffu), back = static_cast<int64_t>(t >> 32);
-      if (front + back >= own.size) break;
-      sum += runChunk(own.first + front);
-    }
-    for (int step = 1; step < n; ++step) {
-      Region& other = regions[static_cast<size_t>((self + step) % n)];
-      for (;;) {
-        const uint64_t t = other.taken.fetch_add(uint64_t{1} << 32, std::memory_order_relaxed);
-        const int64_t front = static_cast<int64_t>(t & 0xffffffffu), back = static_cast<int64_t>(t >> 32);
-        if (front + back >= other.size) break;
-        sum += runChunk(other.first + other.size - 1 - back);
-      }
+    for (int step = 0; step < n; ++step) {
+      Region& r = regions[static_cast<size_t>((self + step) % n)];
+      for (int64_t k; (k = claim(r, step != 0)) >= 0;) sum += run(k * chunk, std::min(count, (k + 1) * chunk));
     }
     return sum;
   };
@@ -372,7 +367,8 @@ namespace {
 bool SameDirections(const double* d, size_t n, int threads) {
   if (n < 2) return true;
   const int64_t rows = static_cast<int64_t>(n - 1);
-  const int64_t part = std::max<int64_t>(kChunk, (rows + threads - 1) / std::max(1, threads));
+  threads = std::max(1, threads);
+  const int64_t part = std::max<int64_t>(kChunk, (rows + threads - 1) / threads);
   return ForChunks(rows, threads, [&](int64_t b, int64_t e) {
     return static_cast<int64_t>(std::memcmp(d + 3 * (b + 1), d + 3 * b, 3 * static_cast<size_t>(e - b) * sizeof(double)) != 0);
   }, part, 16 * kRaysPerThread) == 0;
