@@ -150,7 +150,7 @@ bool LightGrid::Build(const ShearedRay& ray, const TriangleRecord* tris, size_t 
   kept.parts.resize(static_cast<size_t>(T));
   kept.proj.resize(nt);
   kept.order.resize(nt);
-  kept.merged.resize(nt);
+  if (T > 1) kept.merged.resize(nt);  // the parts' sorted orders merged through it
   kept.made.resize(nt);
   std::vector<Part>& parts = kept.parts;
   Projected* const proj = kept.proj.data();

@@ -402,7 +402,7 @@ void RayScene::OccludedBatch(const double* o, const double* d, bool toTarget, co
         return int64_t{0};
       });
     }
-    if (grid.HeldBytes() > kLightGridKeepBytes) grid.Release();
+    if (keep.owns_lock() && grid.HeldBytes() > kLightGridKeepBytes) grid.Release();  // (a call's own grid goes anyway)
     if (built) {
       lastPackets_ = 0;
       lastGrid_ = true;
