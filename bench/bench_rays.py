@@ -163,11 +163,11 @@ def bench_scene(name, scene, size, repeat, rounds=3):
 
 class TwoThreadProbe:
     """bench/two_threads.c, built once: what the machine gives a second thread right now (a
-    compute-bound and an L2-bound loop, nothing shared). On this VM it moves between ~1.5x and 2.0x
+    compute-bound and an L2-bound loop, nothing shared). On this VM it moves between ~1.0x and 2.0x
     within minutes, and no program's 2-thread scaling beats it, so each row records it beside ours."""
 
     def __init__(self):
-        self.exe, self.error = None, None
+        self.exe, self.error, self._dir = None, None, None
         cc = shutil.which("cc") or shutil.which("gcc")
         if cc is None:
             self.error = "no C compiler"
@@ -188,7 +188,7 @@ class TwoThreadProbe:
         return json.loads(r.stdout) if r.returncode == 0 else {"error": r.stderr.strip()[-200:]}
 
     def close(self):
-        if self.exe is not None:
+        if self._dir is not None:
             shutil.rmtree(self._dir, ignore_errors=True)
 
 
@@ -216,13 +216,15 @@ def main(argv=None):
     scenes = [("spheres-16k", spheres_scene)]
     if not args.skip_as1 and os.path.exists(AS1):
         scenes.append(("as1-oc-214", as1_scene))
-    rows, before = [], probe.measure()
-    for name, make in scenes:
-        row = bench_scene(name, make(), args.size, args.repeat, args.rounds)
-        after = probe.measure()
-        rows.append(with_machine(row, before, after))
-        before = after
-    probe.close()
+    try:
+        rows, before = [], probe.measure()
+        for name, make in scenes:
+            row = bench_scene(name, make(), args.size, args.repeat, args.rounds)
+            after = probe.measure()
+            rows.append(with_machine(row, before, after))
+            before = after
+    finally:
+        probe.close()
     result = {
         "what": "ray engine (double, watertight, SAH BVH collapsed to 4-wide, packets of 16 coherent rays in 4 x 4 "
                 "tiles of the roster's rows, incoherent ones as halves and quads, per-ray setup four rays at a time, "
