@@ -74,7 +74,7 @@ def wrong_share(p, ref):
     return float(bad / max(L.sum(), 1e-300))
 
 
-def bench_models(names, repeats):
+def bench_models(names, repeats, align_walls=True):
     from AppelWorkbench.app.extract import ShapeItem, Tessellation, extract_shapes
     from AppelWorkbench.app.freecad_env import load_freecad
     from AppelWorkbench.app.inputs import read_cad_shape
@@ -88,8 +88,8 @@ def bench_models(names, repeats):
     for name in names:
         shape = read_cad_shape(os.path.join(MODELS, name))
         lin = 1e-3 * float(shape.BoundBox.DiagonalLength)
-        t_extract, scene = median_time(lambda: extract_shapes([ShapeItem("M", shape, "M")], Tessellation(linear=lin)),
-                                       repeats)
+        tess = Tessellation(linear=lin, align_walls=align_walls)
+        t_extract, scene = median_time(lambda: extract_shapes([ShapeItem("M", shape, "M")], tess), repeats)
         for view, up in VIEWS:
             cam = Camera.orthographic(view, up=up)
             t_first, t_ours, p = first_and_median_time(lambda: visibility.hidden_line_pieces(scene, cam, tangent=True,
@@ -106,7 +106,10 @@ def bench_models(names, repeats):
                 poly_len = float(sum(e.Length for e in vis.Edges))
             except Exception as e:  # PolyAlgo throws "Unknown C++ exception" on some meshes
                 t_poly, poly_len = float("nan"), f"failed: {e}"
+            w = scene.walls
             row = {"model": name, "view": list(view), "triangles": int(len(scene.triangles)),
+                   "walls": {"aligned": w.aligned, "inserted": w.inserted, "moved": w.moved, "snapped": w.snapped,
+                             "skipped": w.skipped},
                    "material_lines": int(p["stats"]["lines"]), "pieces": int(p["stats"]["pieces"]),
                    "contours": int(p["stats"]["contours"]), "disagreements_reseeded": int(p["stats"]["disagreements"]),
                    "tolerance_lines": int(p["stats"].get("tolerance_lines", 0)),
@@ -215,12 +218,16 @@ def bench_shadows(repeats):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one model, fewer repeats, smaller scaling curve")
+    ap.add_argument("--keep-mesh-walls", dest="align_walls", action="store_false",
+                    help="our scene with the mesher's cylinder walls as they are (no re-meshing along the axis)")
+    ap.add_argument("--output", default=RESULTS, help=f"results file (default {os.path.relpath(RESULTS, ROOT)})")
     args = ap.parse_args(argv)
     repeats = 1 if args.quick else 3
     names = ["as1-oc-214.stp"] if args.quick else ["as1-oc-214.stp", "as1_pe_203.stp"]
     load_before = os.getloadavg()
     out = {"machine": f"{os.cpu_count()} cores (shared)", "threads_ours": 1, "loadavg_before": list(load_before),
-           "models": bench_models(names, repeats), "shadows": bench_shadows(repeats),
+           "align_walls": args.align_walls,
+           "models": bench_models(names, repeats, args.align_walls), "shadows": bench_shadows(repeats),
            "scaling": bench_scaling(args.quick)}
     out["loadavg_after"] = list(os.getloadavg())
     print(f"load average before {load_before}, after {out['loadavg_after']}", flush=True)
@@ -235,8 +242,8 @@ def main(argv=None):
                               [r["ours_qi_without_recheck_s"] / r["occt_polyalgo_s"] for r in m
                                if r["model"] == n and r["occt_polyalgo_s"] == r["occt_polyalgo_s"]] or [float("nan")])}
                       for n in names}
-    os.makedirs(os.path.dirname(RESULTS), exist_ok=True)
-    with open(RESULTS, "w") as fh:
+    os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
+    with open(args.output, "w") as fh:
         json.dump(out, fh, indent=1)
     print(json.dumps(out["summary"], indent=1))
     return 0

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..engine.errors import InputError, InternalError
+from ..engine.prismwalls import WallReport, align_walls
 from ..engine.scene import KIND_SHEET, KIND_SOLID, Scene, SceneObject
 from .freecad_env import load_freecad
 
@@ -26,6 +27,7 @@ class Tessellation:
     linear: float | None = None
     angular: float = 0.3          # radians
     tangent_angle: float = 0.01   # radians: faces whose normals differ less along an edge are tangent
+    align_walls: bool = True      # prism walls along a coordinate axis re-meshed along it (prismwalls.py)
 
     def validated(self):
         if self.linear is not None and not (np.isfinite(self.linear) and self.linear > 0):
@@ -75,6 +77,7 @@ def extract_shapes(items, tessellation: Tessellation = Tessellation()) -> Scene:
                                 tri_face=np.asarray(acc.tri_face, np.int32), tangent_pairs=acc.tangent)
     scene.warnings[:0] = acc.warnings
     scene.tessellation_deflection = float(linear)  # hidden lines: parts touching on curved faces (visibility.py)
+    scene.walls = WallReport.merged(acc.walls)     # what the wall alignment did (engine/prismwalls.py)
     return scene
 
 
@@ -84,6 +87,7 @@ class _Accumulator:
         self.triangles, self.tri_face, self.objects, self.tangent = [], [], [], []
         self.n_vertices = 0
         self.warnings = []
+        self.walls = []
 
 
 def _extract_one(acc, item, linear, tess):
@@ -131,6 +135,10 @@ def _extract_one(acc, item, linear, tess):
         face_tris[i], nb = _orient_like_brep(face, face_tris[i], verts)
         if planar[i] and nb is not None:
             plane_normal[i] = nb
+    if tess.align_walls:
+        verts, face_tris, walls = align_walls(verts, face_tris, [i for i in range(len(faces)) if not planar[i]],
+                                              float(linear))
+        acc.walls.append(walls)
     base = acc.n_vertices
 
     for kind, face_ids in groups:

@@ -81,8 +81,8 @@ def parse_light(text, point=False):
 # ---- TOML jobs -------------------------------------------------------------------------------------
 TOML_KEYS = {"input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
              "spacing", "scale", "method", "output", "name", "lines_json", "symbols_json", "symbol", "contrast",
-             "flight", "ftone", "hidden", "tangent_edges", "linear_deflection", "angular_deflection", "png",
-             "force", "skip", "light_rays", "preset"}
+             "flight", "ftone", "hidden", "tangent_edges", "linear_deflection", "angular_deflection", "align_walls",
+             "png", "force", "skip", "light_rays", "preset"}
 
 
 def read_toml(path):
@@ -142,7 +142,11 @@ def job_from_settings(d) -> Job:
                               tangent_edges=bool(d.get("tangent_edges", False)),
                               force=tuple(_as_list(d.get("force"))), skip=tuple(_as_list(d.get("skip"))),
                               light_rays=int(num("light_rays", RenderSettings.light_rays)))
-    tess = Tessellation(linear=num("linear_deflection"), angular=num("angular_deflection", Tessellation.angular))
+    align = True if d.get("align_walls") is None else d["align_walls"]
+    if not isinstance(align, bool):
+        raise InputError(f"align_walls must be true or false, got {align!r}; write align_walls = false in the job file")
+    tess = Tessellation(linear=num("linear_deflection"), angular=num("angular_deflection", Tessellation.angular),
+                        align_walls=align)
     if not d.get("input"):
         raise InputError("no input file; give a model (.FCStd, .step, .iges, .brep, .stl, .scad, .json)")
     job = Job(input=str(d["input"]), objects=objects,

@@ -49,6 +49,9 @@ def add_model_arguments(p):
     g.add_argument("--linear-deflection", type=float, metavar="MM", help="mesher chord tolerance "
                    "(default 0.1%% of the model's size)")
     g.add_argument("--angular-deflection", type=float, metavar="RAD", help="mesher angle tolerance (default 0.3)")
+    g.add_argument("--keep-mesh-walls", dest="align_walls", action="store_false", default=None,
+                   help="keep the mesher's cylinder walls as they are (default: re-mesh walls along a coordinate "
+                        "axis so their rims match, docs/hidden-lines.md)")
     g = p.add_argument_group("effects (docs/effects.md)")
     g.add_argument("--force", action="append", metavar="EFFECT[:LIGHT]",
                    help="simulate an effect the planner would skip (repeatable)")
@@ -73,7 +76,7 @@ def settings_from_args(args):
     d = read_toml(args.job) if args.job else {}
     for key in ("input", "object", "view_dir", "up", "ortho", "perspective", "eye", "target", "light", "point_light",
                 "method", "spacing", "scale", "symbol", "contrast", "flight", "ftone", "hidden", "tangent_edges",
-                "linear_deflection", "angular_deflection", "preset", "output", "name", "lines_json", "symbols_json", "png",
+                "linear_deflection", "angular_deflection", "align_walls", "preset", "output", "name", "lines_json", "symbols_json", "png",
                 "force", "skip", "light_rays", *HPGL_KEYS):
         v = getattr(args, key, None)
         if v is not None:

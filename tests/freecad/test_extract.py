@@ -105,3 +105,35 @@ def test_tangent_edges_come_from_brep_continuity():
     pairs = {tuple(sorted(int(scene.face_patch[f]) for f in scene.faces_of_edge(e))) for e in tangent}
     cyl = [i for i, f in enumerate(box.Faces) if isinstance(f.Surface, Part.Cylinder)]
     assert len(cyl) == 1 and len(pairs) == 2 and all(cyl[0] in p for p in pairs)
+
+
+def _axis_share(scene):
+    """Share of the curved faces' triangles whose normal has an exact zero along some coordinate axis."""
+    T = scene.triangles
+    single = np.bincount(scene.tri_face, minlength=scene.n_faces) == 1     # curved patches: one face per triangle
+    t = T[single[scene.tri_face]]
+    V = scene.vertices
+    n = np.cross(V[t[:, 1]] - V[t[:, 0]], V[t[:, 2]] - V[t[:, 0]])
+    return float(np.mean((n == 0).any(axis=1))), len(t)
+
+
+def test_prism_walls_stand_exactly_along_their_axis_and_the_mesh_stays_closed(model):
+    """The models' cylinder walls (B-splines in as1-oc-214, whose two rims the mesher samples at other
+    angles; half the walls in the other) come out with every triangle exactly along its axis (before:
+    0.5 % and 51 % of the curved faces' triangles), and each solid's mesh still closed: every edge on
+    exactly two of its triangles."""
+    name, shape, scene = model
+    plain = extract_shapes([ShapeItem("Model", shape)], Tessellation(linear=0.01, angular=0.05, align_walls=False))
+    share, n = _axis_share(scene)
+    share_plain, _ = _axis_share(plain)
+    w = scene.walls
+    assert set(w.skipped) <= {"already meshed along its axis"}, w
+    assert w.aligned + w.skipped.get("already meshed along its axis", 0) == \
+        {"as1-oc-214.stp": 70, "face_recognition_sample_part.stp": 6}[name]
+    assert w.aligned > 0
+    assert share_plain < 0.6 and share == 1.0, (share_plain, share)
+    for o in range(len(scene.objects)):
+        tri = scene.triangles[scene.face_object[scene.tri_face] == o]
+        e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+        _, count = np.unique(e, axis=0, return_counts=True)
+        assert np.all(count == 2), f"{name} object {o}: edges on {sorted(set(count.tolist()))} triangles"

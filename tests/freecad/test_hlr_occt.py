@@ -36,8 +36,7 @@ def model(request):
     return request.param, shape, scene, deflection
 
 
-@pytest.mark.parametrize("view,up", VIEWS, ids=["111", "1-1.5", "001", "-1-2.7"])
-def test_visible_lines_agree_with_opencascade(model, view, up):
+def _check_against_opencascade(model, view, up):
     name, shape, scene, deflection = model
     cam = Camera.orthographic(view, up=up)
     p = visibility.hidden_line_pieces(scene, cam, tangent=True, depth_tolerance=deflection)
@@ -53,11 +52,7 @@ def test_visible_lines_agree_with_opencascade(model, view, up):
     assert r["near_occt_decided"] >= 0.99, where
 
 
-@pytest.mark.parametrize("check_every", [1, 0], ids=["checked", "propagated"])
-@pytest.mark.parametrize("view,up", VIEWS, ids=["111", "1-1.5", "001", "-1-2.7"])
-def test_every_piece_qi_equals_a_direct_ray_count_at_its_midpoint(model, view, up, check_every):
-    """checked: every piece re-checked by the core's count (a disagreement sweeps the line);
-    propagated: no re-check at all, one seed per network of lines carried across vertices."""
+def _check_against_ray_counts(model, view, up, check_every):
     name, shape, scene, deflection = model
     cam = Camera.orthographic(view, up=up)
     p = visibility.hidden_line_pieces(scene, cam, tangent=True, depth_tolerance=deflection, check_every=check_every)
@@ -70,6 +65,33 @@ def test_every_piece_qi_equals_a_direct_ray_count_at_its_midpoint(model, view, u
     assert len(decided) >= 0.98 * len(counts)
     wrong = [(k, c, int(p["qi"][k])) for k, c in decided if c != p["qi"][k]]
     assert not wrong, f"{name} {view}: {len(wrong)} pieces (index, ray count, qi): {wrong[:5]}"
+
+
+@pytest.mark.parametrize("view,up", VIEWS, ids=["111", "1-1.5", "001", "-1-2.7"])
+def test_visible_lines_agree_with_opencascade(model, view, up):
+    _check_against_opencascade(model, view, up)
+
+
+@pytest.mark.parametrize("check_every", [1, 0], ids=["checked", "propagated"])
+@pytest.mark.parametrize("view,up", VIEWS, ids=["111", "1-1.5", "001", "-1-2.7"])
+def test_every_piece_qi_equals_a_direct_ray_count_at_its_midpoint(model, view, up, check_every):
+    """checked: every piece re-checked by the core's count (a disagreement sweeps the line);
+    propagated: no re-check at all, one seed per network of lines carried across vertices."""
+    _check_against_ray_counts(model, view, up, check_every)
+
+
+@pytest.mark.skipif(FULL, reason="the full matrix runs this view of this model")
+def test_as1_seen_along_its_realigned_cylinder_walls():
+    """as1-oc-214 from (0,0,1), where its B-spline cylinder walls are seen along their axis and the
+    extraction re-meshed them (engine/prismwalls.py): against OpenCASCADE, and every piece's QI (no
+    re-check) against a direct ray count."""
+    shape = read_cad_shape(os.path.join(MODELS, "as1-oc-214.stp"))
+    deflection = 1e-3 * float(shape.BoundBox.DiagonalLength)
+    scene = extract_shapes([ShapeItem("M", shape, "M")], Tessellation(linear=deflection))
+    assert scene.walls.aligned == 70
+    model = ("as1-oc-214.stp", shape, scene, deflection)
+    _check_against_opencascade(model, (0, 0, 1), (0, 1, 0))
+    _check_against_ray_counts(model, (0, 0, 1), (0, 1, 0), 0)
 
 
 def test_the_recheck_raises_no_false_alarm_where_the_propagation_is_right():

@@ -1,0 +1,261 @@
+"""Prism walls re-meshed along their axis (engine/prismwalls.py): on meshes built here the way a mesher
+builds them (each rim sampled on its own, so the top and bottom vertices of a wall stand at other
+angles), the aligned mesh stays closed and consistently oriented, keeps every vertex on its circle,
+stands every wall triangle exactly along the axis, makes all rims on one circle the same polyline seen
+along the axis, leaves walls it must not touch alone with a reason, and turns the top view's thousands
+of sliver contours into the rims alone, with QI still equal to a direct ray count."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import qi_oracle
+from AppelWorkbench.engine import visibility
+from AppelWorkbench.engine.prismwalls import align_walls
+from AppelWorkbench.engine.scene import Camera, Scene, SceneObject, KIND_SOLID
+
+
+class Mesh:
+    """Vertices and per-face triangles, built face by face with shared vertices by exact position."""
+
+    def __init__(self):
+        self.index, self.coords, self.faces = {}, [], []
+
+    def vid(self, p):
+        key = tuple(float(c) for c in p)
+        if key not in self.index:
+            self.index[key] = len(self.coords)
+            self.coords.append(key)
+        return self.index[key]
+
+    def face(self, tris):
+        self.faces.append(np.asarray(tris, np.int64).reshape(-1, 3))
+        return len(self.faces) - 1
+
+    @property
+    def verts(self):
+        return np.asarray(self.coords, np.float64)
+
+
+def _arc(c, r, z, a0, a1, n, axis=2, phase=0.0):
+    """n segments of a circle arc a0 -> a1 at level z across the axis (inner points shifted by phase of
+    a segment, as a mesher sampling this rim on its own might)."""
+    t = np.linspace(a0, a1, n + 1)
+    t[1:-1] += phase * (a1 - a0) / n
+    pts = np.zeros((n + 1, 3))
+    other = [i for i in range(3) if i != axis]
+    pts[:, other[0]] = c[0] + r * np.cos(t)
+    pts[:, other[1]] = c[1] + r * np.sin(t)
+    pts[:, axis] = z
+    return pts, t
+
+
+def _strip(m, top, ttop, bot, tbot, outward=True):
+    """Triangles of a wall strip between two rims (vertex ids and angles), merging by angle."""
+    tris, i, j = [], 0, 0
+    while i < len(top) - 1 or j < len(bot) - 1:
+        if j == len(bot) - 1 or (i < len(top) - 1 and ttop[i + 1] <= tbot[j + 1]):
+            tri = (top[i], bot[j], top[i + 1])
+            i += 1
+        else:
+            tri = (top[i], bot[j], bot[j + 1])
+            j += 1
+        tris.append(tri if outward else tri[::-1])
+    return tris
+
+
+def cylinder(m, c=(0.0, 0.0), r=5.0, z0=0.0, z1=10.0, n_top=(13, 14), n_bot=(14, 13), phase=(0.5, 0.0),
+             axis=2, cuts=(0.0, np.pi), caps=True):
+    """A closed cylinder (two half walls meeting at the cut angles, caps fanned from their centres):
+    the face ids of its walls. Each half wall's top rim has n_top[h] segments, its bottom n_bot[h]."""
+    walls, rims = [], {z0: [], z1: []}
+    other = [i for i in range(3) if i != axis]
+    for h, (a0, a1) in enumerate([(cuts[0], cuts[1]), (cuts[1], cuts[0] + 2 * np.pi)]):
+        tp, tt = _arc(c, r, z1, a0, a1, n_top[h], axis, phase[0])
+        bp, tb = _arc(c, r, z0, a0, a1, n_bot[h], axis, phase[1])
+        if h == 0:
+            first = tp[0], bp[0]
+        else:                                   # the full turn ends exactly where it began
+            tp[-1], bp[-1] = first
+        top, bot = [m.vid(p) for p in tp], [m.vid(p) for p in bp]
+        rims[z1] += top[:-1]
+        rims[z0] += bot[:-1]
+        walls.append(m.face(_strip(m, top, tt, bot, tb, outward=axis != 1)))
+    if caps:
+        for z, up in ((z1, True), (z0, False)):
+            cen = np.zeros(3)
+            cen[other] = c
+            cen[axis] = z
+            ci = m.vid(cen)
+            ring = rims[z]
+            tris = [(ci, ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring))]
+            if up == (axis == 1):
+                tris = [t[::-1] for t in tris]
+            m.face(tris)
+    return walls
+
+
+def directed_edges(face_tris):
+    t = np.concatenate(face_tris)
+    return np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
+
+
+def assert_closed_and_oriented(face_tris):
+    """Each directed edge once and its reverse once: a closed, consistently oriented mesh."""
+    e = directed_edges(face_tris)
+    fwd = {tuple(x) for x in e.tolist()}
+    assert len(fwd) == len(e), "a directed edge used twice (a fold or a duplicate triangle)"
+    assert all((b, a) in fwd for a, b in fwd), "an edge used once (a hole)"
+
+
+def volume(verts, face_tris):
+    t = np.concatenate(face_tris)
+    return float(np.einsum("ij,ij->i", verts[t[:, 0]], np.cross(verts[t[:, 1]], verts[t[:, 2]])).sum() / 6.0)
+
+
+def test_a_staggered_cylinder_comes_out_closed_with_walls_exactly_along_the_axis():
+    m = Mesh()
+    walls = cylinder(m)
+    v0, f0 = m.verts, [t.copy() for t in m.faces]
+    assert_closed_and_oriented(f0)
+    v, f, rep = align_walls(v0, f0, walls, deflection=0.2)
+    assert rep.aligned == 2 and not rep.skipped
+    assert rep.inserted + rep.moved > 0
+    assert_closed_and_oriented(f)
+    for w in walls:
+        n = np.cross(v[f[w][:, 1]] - v[f[w][:, 0]], v[f[w][:, 2]] - v[f[w][:, 0]])
+        assert np.all(n[:, 2] == 0.0), "a wall triangle not exactly along the axis"
+        assert np.all(np.linalg.norm(n, axis=1) > 0)
+    # Seen along the axis, top and bottom rims are one polyline: the same cross-axis coordinates.
+    wv = np.unique(np.concatenate([f[w] for w in walls]))
+    top = {tuple(x) for x in v[wv][v[wv, 2] == 10.0][:, :2].tolist()}
+    bot = {tuple(x) for x in v[wv][v[wv, 2] == 0.0][:, :2].tolist()}
+    assert top == bot
+    # Every vertex still on its circle (moved ones slid along it, new ones copy a vertex on it).
+    rim = np.abs(np.hypot(v[wv, 0], v[wv, 1]) - 5.0)
+    assert rim.max() < 1e-12
+    # The solid barely changes: the new points lie on the circle, outside the old chords.
+    assert abs(volume(v, f) - volume(v0, f0)) < 2 * np.pi * 5.0 * 10.0 * 0.2
+
+
+def test_a_cylinder_meshed_aligned_already_is_left_as_it_was():
+    m = Mesh()
+    walls = cylinder(m, n_top=(14, 14), n_bot=(14, 14), phase=(0.0, 0.0))
+    v0, f0 = m.verts, [t.copy() for t in m.faces]
+    v, f, rep = align_walls(v0, f0, walls, deflection=0.2)
+    assert rep.aligned == 0 and rep.skipped == {"already meshed along its axis": 2}
+    assert np.array_equal(v, v0) and all(np.array_equal(a, b) for a, b in zip(f, f0))
+
+
+def test_a_pin_in_a_hole_of_the_same_radius_shares_one_polyline_seen_along_the_axis():
+    """Two cylinders on one circle, one above the other, each rim sampled differently and their
+    halves cut at different angles: afterwards every rim on that circle has the same vertex positions
+    across the axis within the angles it spans."""
+    m = Mesh()
+    a = cylinder(m, z0=0.0, z1=4.0, n_top=(13, 14), n_bot=(14, 15), phase=(0.5, 0.2))
+    b = cylinder(m, z0=6.0, z1=12.0, n_top=(12, 13), n_bot=(13, 12), phase=(0.3, 0.0),
+                 cuts=(np.pi / 2, 3 * np.pi / 2))
+    v, f, rep = align_walls(m.verts, [t.copy() for t in m.faces], a + b, deflection=0.2)
+    assert rep.aligned == 4 and not rep.skipped
+    assert_closed_and_oriented(f)
+    wv = np.unique(np.concatenate([f[w] for w in a + b]))
+    levels = [{tuple(x) for x in v[wv][v[wv, 2] == z][:, :2].tolist()} for z in (0.0, 4.0, 6.0, 12.0)]
+    assert all(lv == levels[0] for lv in levels), [len(lv) for lv in levels]
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_walls_along_the_other_coordinate_axes_are_aligned_too(axis):
+    m = Mesh()
+    walls = cylinder(m, axis=axis)
+    v, f, rep = align_walls(m.verts, [t.copy() for t in m.faces], walls, deflection=0.2)
+    assert rep.aligned == 2
+    assert_closed_and_oriented(f)
+    for w in walls:
+        n = np.cross(v[f[w][:, 1]] - v[f[w][:, 0]], v[f[w][:, 2]] - v[f[w][:, 0]])
+        assert np.all(n[:, axis] == 0.0)
+
+
+def test_a_tilted_cylinder_and_a_cone_are_left_as_meshed_with_a_reason():
+    m = Mesh()
+    walls = cylinder(m)
+    v0 = m.verts
+    rot = np.array([[1, 0, 0], [0, np.cos(0.3), -np.sin(0.3)], [0, np.sin(0.3), np.cos(0.3)]])
+    v, f, rep = align_walls(v0 @ rot.T, [t.copy() for t in m.faces], walls, deflection=0.2)
+    assert rep.aligned == 0 and rep.skipped == {"not along a coordinate axis": 2}
+    assert np.array_equal(v, v0 @ rot.T)
+    # A cone, tapered by less than the deflection: its rims are circles of different radii.
+    c = Mesh()
+    tp, tt = _arc((0, 0), 4.9, 10.0, 0, np.pi, 13, phase=0.5)
+    bp, tb = _arc((0, 0), 5.0, 0.0, 0, np.pi, 14)
+    top, bot = [c.vid(p) for p in tp], [c.vid(p) for p in bp]
+    w = c.face(_strip(c, top, tt, bot, tb))
+    v, f, rep = align_walls(c.verts, list(c.faces), [w], deflection=0.2)
+    assert rep.aligned == 0 and rep.skipped == {"its rims are not on one circle": 1}
+    assert np.array_equal(v, c.verts) and np.array_equal(f[w], c.faces[w])
+
+
+def test_a_prism_of_another_profile_is_left_as_meshed():
+    """An extruded ellipse: not told apart from a slightly tapered wall without the B-rep, so untouched."""
+    m = Mesh()
+    t_top = np.linspace(0, np.pi, 14)
+    t_bot = np.linspace(0, np.pi, 13)
+    t_top[1:-1] += 0.5 * np.pi / 13
+    ell = lambda t, z: np.stack([6 * np.cos(t), 3 * np.sin(t), np.full_like(t, z)], axis=1)  # noqa: E731
+    top = [m.vid(p) for p in ell(t_top, 8.0)]
+    bot = [m.vid(p) for p in ell(t_bot, 0.0)]
+    w = m.face(_strip(m, top, t_top, bot, t_bot))
+    v, f, rep = align_walls(m.verts, list(m.faces), [w], deflection=0.2)
+    assert rep.aligned == 0 and rep.skipped == {"its rims are not on one circle": 1}
+    assert np.array_equal(f[w], m.faces[w])
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(st.integers(6, 30), st.integers(6, 30), st.integers(6, 30), st.integers(6, 30),
+       st.floats(0.0, 0.9), st.floats(0.0, 0.9), st.floats(0.5, 50.0), st.floats(0.0, 3.0))
+def test_property_any_staggered_sampling_aligns_closed_and_exact(nt0, nt1, nb0, nb1, ph0, ph1, r, cut):
+    m = Mesh()
+    walls = cylinder(m, r=r, z1=2 * r, n_top=(nt0, nt1), n_bot=(nb0, nb1), phase=(ph0, ph1),
+                     cuts=(cut, cut + np.pi))
+    v0, f0 = m.verts, [t.copy() for t in m.faces]
+    v, f, rep = align_walls(v0, f0, walls, deflection=r * (1 - np.cos(np.pi / 6)))
+    assert rep.aligned + sum(rep.skipped.values()) == 2
+    assert_closed_and_oriented(f)
+    if rep.aligned == 2:
+        for w in walls:
+            n = np.cross(v[f[w][:, 1]] - v[f[w][:, 0]], v[f[w][:, 2]] - v[f[w][:, 0]])
+            assert np.all(n[:, 2] == 0.0) and np.all(np.linalg.norm(n, axis=1) > 0)
+        wv = np.unique(np.concatenate([f[w] for w in walls]))
+        assert np.abs(np.hypot(v[wv, 0], v[wv, 1]) - r).max() < 1e-9 * r
+
+
+def _scene(verts, face_tris):
+    faces = [[list(t)] for tris in face_tris for t in tris.tolist()]
+    patch = [g for g, tris in enumerate(face_tris) for _ in range(len(tris))]
+    return Scene.from_polygons(verts, faces, face_patch=patch, objects=[SceneObject("C", KIND_SOLID)])
+
+
+def test_seen_from_above_the_sliver_contours_go_and_qi_still_equals_a_ray_count():
+    """A staggered cylinder seen along its axis: before, the walls' slivers face alternately toward and
+    away from the eye, so nearly every edge between two of them is a contour; after, only the rim is."""
+    m = Mesh()
+    walls = cylinder(m, n_top=(27, 26), n_bot=(26, 27), phase=(0.5, 0.0))
+    cam = Camera.orthographic((0, 0, 1), up=(0, 1, 0))
+    before = _scene(m.verts, m.faces)
+    v, f, rep = align_walls(m.verts, [t.copy() for t in m.faces], walls, deflection=0.2)
+    after = _scene(v, f)
+    pb = visibility.hidden_line_pieces(before, cam)
+    pa = visibility.hidden_line_pieces(after, cam)
+    wv = np.unique(np.concatenate([f[w] for w in walls]))
+    top_rim = int(np.sum(v[wv, 2] == 10.0))        # a closed ring: as many edges as vertices
+    assert pb["stats"]["contours"] > 1.8 * top_rim
+    assert pa["stats"]["contours"] == top_rim
+    assert pa["stats"]["crossings"] < pb["stats"]["crossings"] / 10
+    for scene, p in ((after, pa), (before, pb)):
+        S = qi_oracle.screen(scene, cam)
+        e = scene.edges[p["edge"]]
+        mid = S[e[:, 0]] + p["t"].mean(axis=1)[:, None] * (S[e[:, 1]] - S[e[:, 0]])
+        counts = qi_oracle.ray_count(scene, cam, mid, [scene.faces_of_edge(k) for k in p["edge"]], 1e-9,
+                                     lines=list(zip(S[e[:, 0]], S[e[:, 1]], p["t"].mean(axis=1))))
+        wrong = [(k, c, int(p["qi"][k])) for k, c in enumerate(counts) if c is not None and c != p["qi"][k]]
+        assert not wrong
