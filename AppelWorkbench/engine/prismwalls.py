@@ -412,25 +412,32 @@ def _apply(verts, face_tris, plans):
     moved = {v for p in plans for v in p.moves if not np.array_equal(out_v[v], verts[v])}
     # Faces across the rims: triangles on an edge that got points become fans; triangles at a moved
     # vertex keep their shape; each must face as it did.
+    nv = len(out_v)
+    split_keys = np.fromiter((lo * nv + hi for lo, hi in split), np.int64, len(split))
+    moved_ids = np.fromiter(moved, np.int64, len(moved))
+    checks = []                            # (face, row, fan triangle)
     for g, tris in enumerate(face_tris):
         if g in wall_faces or not len(tris):
             continue
         tris = np.asarray(tris, np.int64)
-        touched = np.isin(tris, np.fromiter(moved, np.int64, len(moved))).any(axis=1) if moved else None
+        touched = np.isin(tris, moved_ids).any(axis=1) if len(moved_ids) else None
+        a, b = tris, np.roll(tris, -1, axis=1)
+        on_split = np.isin(np.minimum(a, b) * nv + np.maximum(a, b), split_keys).any(axis=1)
         rows = []
-        for r, tri in enumerate(tris.tolist()):
+        for r in np.nonzero(on_split)[0].tolist():
+            tri = tris[r].tolist()
             edges = {}
             for i in range(3):
                 a, b = tri[i], tri[(i + 1) % 3]
                 sp = split.get((min(a, b), max(a, b)))
                 if sp is not None:
                     edges[(a, b)] = sp[2] if sp[0] == a else sp[2][::-1]
-            if edges:
-                fan = _fan(out_v, tri, edges)
-                if fan is None or not _faces_like(out_v, np.asarray(fan), verts, tris[r:r + 1]):
-                    bad.update(_walls_at(plans, tri))
-                    fan = [tri]
-                rows.append((r, fan))
+            fan = _fan(out_v, tri, edges)
+            if fan is None:
+                bad.update(_walls_at(plans, tri))
+                fan = [tri]
+            rows.append((r, fan))
+            checks.extend((g, r, t) for t in fan)
         if touched is not None and touched.any():
             t = tris[touched]
             n_old = np.cross(verts[t[:, 1]] - verts[t[:, 0]], verts[t[:, 2]] - verts[t[:, 0]])
@@ -444,6 +451,14 @@ def _apply(verts, face_tris, plans):
                 keep[r] = False
                 extra.extend(fan)
             out[g] = np.concatenate([tris[keep], np.asarray(extra, np.int64).reshape(-1, 3)])
+    # Every fan triangle must face like the triangle it replaces (one batch).
+    if checks:
+        new = np.asarray([t for _, _, t in checks], np.int64)
+        old = np.asarray([face_tris[g][r] for g, r, _ in checks], np.int64)
+        n_new = np.cross(out_v[new[:, 1]] - out_v[new[:, 0]], out_v[new[:, 2]] - out_v[new[:, 0]])
+        n_old = np.cross(verts[old[:, 1]] - verts[old[:, 0]], verts[old[:, 2]] - verts[old[:, 0]])
+        for i in np.nonzero(np.einsum("ij,ij->i", n_new, n_old) <= 0)[0].tolist():
+            bad.update(_walls_at(plans, old[i].tolist()))
     return (out_v, out), bad
 
 
@@ -469,7 +484,14 @@ def _faces_like(new_v, new, old_v, old):
 
 
 def _fan(verts, tri, edges):
-    """Triangles covering a triangle with points inserted on its edges (ear clipping in its plane), or None."""
+    """Triangles covering a triangle with points inserted on its edges, or None: a fan from the corner
+    opposite the one edge with points (the caller checks each faces the triangle's way), else ear
+    clipping in the triangle's plane."""
+    if len(edges) == 1:
+        (u, w), pts = next(iter(edges.items()))
+        c = next(v for v in tri if v not in (u, w))
+        chain = [u, *pts, w]
+        return [[c, a, b] for a, b in zip(chain[:-1], chain[1:])]
     poly = []
     for i in range(3):
         u, w = tri[i], tri[(i + 1) % 3]

@@ -259,3 +259,41 @@ def test_seen_from_above_the_sliver_contours_go_and_qi_still_equals_a_ray_count(
                                      lines=list(zip(S[e[:, 0]], S[e[:, 1]], p["t"].mean(axis=1))))
         wrong = [(k, c, int(p["qi"][k])) for k, c in enumerate(counts) if c is not None and c != p["qi"][k]]
         assert not wrong
+
+
+@pytest.mark.parametrize("lens_at,n_top,n_bot", [(10.0, 12, 13), (0.0, 13, 13)], ids=["new-points", "moves-only"])
+def test_a_wall_whose_neighbour_would_fold_is_left_as_meshed(lens_at, n_top, n_bot):
+    """A bore (the cap outside its circle) whose cap at one rim has a vertex in every lens between a
+    rim chord and the arc: a rim vertex moved along the arc, or a point inserted onto it, lands beyond
+    that vertex and turns a cap triangle over, so the group is left as meshed, with the reason, and the
+    mesh is unchanged. new-points: that rim gets new points and moves (the other rim has more
+    vertices); moves-only: the same count on both rims, the other rim's angles the references."""
+    m = Mesh()
+    walls, rings = [], {0.0: [], 10.0: []}
+    for h, (a0, a1) in enumerate([(0.0, np.pi), (np.pi, 2 * np.pi)]):
+        tp, tt = _arc((0, 0), 5.0, 10.0, a0, a1, n_top, phase=0.5)
+        bp, tb = _arc((0, 0), 5.0, 0.0, a0, a1, n_bot)
+        if h == 0:
+            first = tp[0], bp[0]
+        else:
+            tp[-1], bp[-1] = first
+        top, bot = [m.vid(p) for p in tp], [m.vid(p) for p in bp]
+        rings[10.0] += top[:-1]
+        rings[0.0] += bot[:-1]
+        walls.append(m.face(_strip(m, top, tt, bot, tb, outward=False)))
+    # The cap (only its triangles on the rim matter here): each rim edge's triangle to an outer corner,
+    # split at a vertex a quarter of the way from the chord into the lens.
+    ring = rings[lens_at]
+    corners = [m.vid((x, y, lens_at)) for x, y in ((9, -9), (9, 9), (-9, 9), (-9, -9))]
+    cap = []
+    for i in range(len(ring)):
+        a, b = ring[i], ring[(i + 1) % len(ring)]
+        mid = (m.verts[a] + m.verts[b]) / 2
+        c = m.vid(mid * (1 + 0.25 * (5.0 / np.linalg.norm(mid[:2]) - 1)))
+        q = corners[int(((np.arctan2(mid[1], mid[0]) + np.pi / 4) % (2 * np.pi)) // (np.pi / 2))]
+        cap += [(b, a, c), (a, q, c), (q, b, c)]
+    m.face(cap)
+    v0, f0 = m.verts, [t.copy() for t in m.faces]
+    v, f, rep = align_walls(v0, f0, walls, deflection=0.2)
+    assert rep.aligned == 0 and rep.skipped == {"the faces across its rims could not take the new points": 2}
+    assert np.array_equal(v, v0) and all(np.array_equal(a, b) for a, b in zip(f, f0))
