@@ -54,6 +54,8 @@ def run(repeats):
         linear = max(1e-4, 1e-3 * shape.BoundBox.DiagonalLength)
         tess = Tessellation(linear=linear)
         t_ext, scene = _median_time(lambda: extract_shapes([ShapeItem("M", shape)], tess), repeats)
+        keep = Tessellation(linear=linear, align_walls=False)
+        t_keep, plain = _median_time(lambda: extract_shapes([ShapeItem("M", shape)], keep), repeats)
         t_mesh, mesh = _median_time(lambda: MeshPart.meshFromShape(
             Shape=shape.copy(), LinearDeflection=linear, AngularDeflection=tess.angular, Relative=False,
             Segments=True), repeats)
@@ -65,6 +67,8 @@ def run(repeats):
             "model": name, "brep_faces": len(shape.Faces), "scene_faces": scene.n_faces,
             "triangles": int(len(scene.triangles)), "edges": scene.n_edges, "linear_deflection": linear,
             "read_s": t_read, "extract_s": t_ext, "meshFromShape_s": t_mesh, "tessellate_s": t_tess,
+            "extract_keep_mesh_walls_s": t_keep, "triangles_keep_mesh_walls": int(len(plain.triangles)),
+            "walls_aligned": scene.walls.aligned, "wall_points_inserted": scene.walls.inserted,
             "wireframe_render_s": t_wire, "occ_projectEx_s": t_hlr,
             "extract_over_mesher": t_ext / t_mesh, "extract_over_projectEx": t_ext / t_hlr,
         })
@@ -86,11 +90,12 @@ def main(argv=None):
     with open(RESULTS, "w", encoding="utf-8") as fh:
         json.dump({"repeats": 1 if args.quick else 5, "cpus": os.cpu_count(), "rows": rows}, fh, indent=1)
     print(f"{'model':34s} {'faces':>5s} {'tris':>6s} {'read':>6s} {'extract':>7s} {'mesher':>6s} "
-          f"{'tessel':>6s} {'wire':>6s} {'projEx':>6s} {'ext/mesh':>8s}")
+          f"{'tessel':>6s} {'wire':>6s} {'projEx':>6s} {'ext/mesh':>8s} {'no-align':>8s} {'walls':>5s}")
     for r in rows:
         print(f"{r['model']:34s} {r['brep_faces']:5d} {r['triangles']:6d} {r['read_s']:6.3f} {r['extract_s']:7.3f} "
               f"{r['meshFromShape_s']:6.3f} {r['tessellate_s']:6.3f} {r['wireframe_render_s']:6.3f} "
-              f"{r['occ_projectEx_s']:6.3f} {r['extract_over_mesher']:8.2f}")
+              f"{r['occ_projectEx_s']:6.3f} {r['extract_over_mesher']:8.2f} {r['extract_keep_mesh_walls_s']:8.3f} "
+              f"{r['walls_aligned']:5d}")
     print(f"wrote {RESULTS}")
     return 0
 
