@@ -9,7 +9,7 @@ CORE      := AppelWorkbench/_appel$(EXT)
 CPP_SRC   := $(shell find AppelWorkbench/cpp tests/cpp -name '*.cpp' -o -name '*.h') CMakeLists.txt
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: all deps venv build demo test test-cpp test-engine test-freecad test-sanitize fuzz bench clean gallery bench-venv bench-rays bench-plot bench-hlr test-hlr-full
+.PHONY: all deps venv build demo test test-cpp test-engine test-freecad test-sanitize fuzz bench clean gallery bench-venv bench-rays bench-plot bench-hlr bench-walls test-hlr-full
 
 all: build
 
@@ -97,6 +97,10 @@ bench-rays: build bench-venv
 # Hidden lines against OpenCASCADE's exact and polygonal HLR, shadow outlines, scaling (bench/results/hlr.json).
 bench-hlr: build
 	$(PY) bench/bench_hlr.py
+
+# The cost of re-meshing cylinder walls along their axis as the wall count grows (bench/results/walls.json).
+bench-walls: build
+	$(PY) bench/bench_walls.py
 
 # The full OCCT comparison matrix (every model x view); make test runs one model.
 test-hlr-full: build

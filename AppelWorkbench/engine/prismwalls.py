@@ -82,6 +82,7 @@ class _Plan:
     it takes), new points' coordinates."""
 
     walls: list
+    center: tuple = (0.0, 0.0)                       # the circle's centre across the axis
     seqs: dict = field(default_factory=dict)         # (face, 0 top / 1 bottom) -> [ref]
     moves: dict = field(default_factory=dict)
     points: dict = field(default_factory=dict)       # new point key -> xyz
@@ -99,8 +100,10 @@ def align_walls(verts, face_tris, candidates, deflection):
         return verts, face_tris, report
     scale = float(np.max(np.abs(verts))) + float(np.ptp(verts, axis=0).max())
     tol = 1e-9 * scale
-    walls = [w for w in (_wall(verts, face_tris[f], f, tol, report) for f in candidates) if w is not None]
-    plans = _group_plans(verts, walls, deflection, tol, report)
+    # The two coordinates across each axis, copied once (a slice per wall would copy all vertices).
+    across = [np.ascontiguousarray(verts[:, [c for c in range(3) if c != k]]) for k in range(3)]
+    walls = [w for w in (_wall(verts, across, face_tris[f], f, tol, report) for f in candidates) if w is not None]
+    plans = _group_plans(verts, across, walls, deflection, tol, report)
     # A vertex on two circles (two groups meet there) would get two targets: both groups stay as meshed.
     owner, excluded = {}, set()
     for i, p in enumerate(plans):
@@ -125,13 +128,14 @@ def align_walls(verts, face_tris, candidates, deflection):
     for p in live:
         report.aligned += len(p.walls)
         report.inserted += len(p.points)
-        shift = np.array([np.abs(new_verts[v] - verts[v]).max() for v in p.moves])
+        mv = np.fromiter(p.moves, np.int64, len(p.moves))
+        shift = np.abs(new_verts[mv] - verts[mv]).max(axis=1) if len(mv) else np.zeros(0)
         report.moved += int(np.sum(shift > tol))
         report.snapped += int(np.sum((shift > 0) & (shift <= tol)))
     return new_verts, out, report
 
 
-def _wall(verts, tris, f, tol, report):
+def _wall(verts, across, tris, f, tol, report):
     """The face as a prism wall (its axis, its two rims as paths from one end), or None with the reason
     in the report: not along a coordinate axis, rims not in two planes across it, vertices inside it."""
     tris = np.asarray(tris, np.int64).reshape(-1, 3)
@@ -156,7 +160,7 @@ def _wall(verts, tris, f, tol, report):
         report.skip("rims not in two planes across the axis")
         return None
     level = dict(zip(vs.tolist(), high.astype(int).tolist()))      # 0 bottom, 1 top
-    lv = np.vectorize(level.get)(tris)
+    lv = high.astype(int)[np.searchsorted(vs, tris)]
     if not np.all((lv.min(axis=1) == 0) & (lv.max(axis=1) == 1)):
         report.skip("a triangle on one rim only")
         return None
@@ -174,7 +178,7 @@ def _wall(verts, tris, f, tol, report):
         report.skip("a rim that is not one polyline")
         return None
     (bot, closed), (top, _) = paths
-    xy = p[:, [c for c in range(3) if c != k]]
+    xy = across[k]
     if closed:
         # A band: cut at its edge across the rims whose ends are closest across the axis (the seam),
         # both rims run counter-clockwise across the axis.
@@ -209,31 +213,36 @@ def _circle(xy):
     return float(ux), float(uy), r, float(np.max(np.abs(np.hypot(xy[:, 0] - ux, xy[:, 1] - uy) - r)))
 
 
-def _group_plans(verts, walls, deflection, tol, report):
+def _group_plans(verts, across, walls, deflection, tol, report):
     """One plan per group of walls whose rims are all on one circle across one axis."""
     close = CIRCLE_TOL * deflection + tol
     groups, plans = [], []
+    cells = defaultdict(list)      # (axis, centre and radius in cells of 4 x close) -> group indices
     for w in walls:
-        xy = verts[:, [c for c in range(3) if c != w.k]]
+        xy = across[w.k]
         fits = [_circle(xy[w.top]), _circle(xy[w.bot])]
-        if all(f is not None and f[3] <= close for f in fits) and \
-                max(abs(fits[0][i] - fits[1][i]) for i in range(3)) <= close and fits[0][2] > 10 * close:
-            for g in groups:
-                if g[0] == w.k and max(abs(g[1][i] - fits[0][i]) for i in range(3)) <= close:
-                    g[2].append(w)
-                    break
-            else:
-                groups.append((w.k, fits[0][:3], [w]))
+        if not (all(f is not None and f[3] <= close for f in fits) and
+                max(abs(fits[0][i] - fits[1][i]) for i in range(3)) <= close and fits[0][2] > 10 * close):
+            report.skip("its rims are not on one circle")
             continue
-        report.skip("its rims are not on one circle")
+        key = tuple(int(np.floor(x / (4 * close))) for x in fits[0][:3])
+        near = [g for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dr in (-1, 0, 1)
+                for g in cells.get((w.k, key[0] + dx, key[1] + dy, key[2] + dr), ())]
+        for g in near:
+            if max(abs(groups[g][1][i] - fits[0][i]) for i in range(3)) <= close:
+                groups[g][2].append(w)
+                break
+        else:
+            cells[(w.k, *key)].append(len(groups))
+            groups.append((w.k, fits[0][:3], [w]))
     for k, circle, ws in groups:
         # Walls meshed along the axis already (each top vertex straight above a bottom one) are edge-on
         # seen along it; re-sampling their circle would only trade one sampling for another.
-        xy = verts[:, [c for c in range(3) if c != k]]
+        xy = across[k]
         if all({tuple(q) for q in xy[w.top].tolist()} == {tuple(q) for q in xy[w.bot].tolist()} for w in ws):
             report.skip("already meshed along its axis", len(ws))
             continue
-        plan = _plan_circle(verts, k, circle, ws, tol)
+        plan = _plan_circle(verts, across[k], k, circle, ws, tol)
         if plan is None:
             report.skip("its circle's rims could not be matched", len(ws))
         else:
@@ -241,26 +250,28 @@ def _group_plans(verts, walls, deflection, tol, report):
     return plans
 
 
-def _plan_circle(verts, k, circle, walls, tol):
+def _plan_circle(verts, xy, k, circle, walls, tol):
     """The rims of the walls on one circle moved and filled to one set of reference angles."""
     other = [c for c in range(3) if c != k]
     cx, cy, r = circle
-    xy = verts[:, other]
-    ang = lambda v: float(np.arctan2(xy[v, 1] - cy, xy[v, 0] - cx))  # noqa: E731
     turn = 2.0 * np.pi
+
+    def angles(path):
+        return np.unwrap(np.arctan2(xy[path, 1] - cy, xy[path, 0] - cx))
+
     # Each rim as (wall, which, path) running counter-clockwise, with unwrapped angles along it.
     rims = []
     for w in walls:
-        t = [ang(v) for v in w.top[:3]]
-        if _unwrap(t)[-1] < t[0]:            # the wall's rims run clockwise: turn both round
+        t = angles(w.top[:3])
+        if t[-1] < t[0]:                     # the wall's rims run clockwise: turn both round
             w.top, w.bot = w.top[::-1], w.bot[::-1]
         for which, path in ((0, w.top), (1, w.bot)):
-            a = _unwrap([ang(v) for v in path])
+            a = angles(path)
             if w.closed:
                 a[-1] = a[0] + turn
             if not np.all(np.diff(a) > 0) or a[-1] - a[0] > turn + 1e-9:
                 return None
-            rims.append((w, which, path, np.asarray(a)))
+            rims.append((w, which, path, a))
     # Reference angles: the open rims' ends, then in each arc between two of them the vertices of the
     # rim with the most inside it (their cross-axis coordinates are what the others copy).
     refs = []                                            # (angle in [0, 2pi), source vertex)
@@ -277,13 +288,14 @@ def _plan_circle(verts, k, circle, walls, tol):
         hi = cuts[(i + 1) % len(cuts)] + (turn if i + 1 == len(cuts) else 0.0)
         best = []
         for w, which, path, a in rims:
-            inside = [(t, v) for t, v in zip(a.tolist(), path) if _within(t, lo, hi, tol / r)]
-            if len(inside) > len(best):
-                best = inside
+            rel = (a - lo) % turn
+            sel = np.nonzero((rel > tol / r) & (rel < (hi - lo) - tol / r))[0]
+            if len(sel) > len(best):
+                best = [(float(a[j]), path[j]) for j in sel.tolist()]
         refs.extend((t % turn, v) for t, v in best)
     refs.sort()
     ref_ang = np.array([s for s, _ in refs])
-    plan = _Plan(walls)
+    plan = _Plan(walls, (cx, cy))
     slots = {}
     for w, which, path, a in rims:
         # The references this rim spans, in order from its first vertex (a band: from the reference
@@ -343,6 +355,8 @@ def _assign(a, target, closed):
         return None
     if p == 0:
         return [0, n - 1]
+    if p == q:                                   # as many vertices as references: each to its own
+        return list(range(n))
     # cost[i][j]: inner vertices 0..i placed, vertex i at slot j (j >= i, leaving room for the rest).
     inf = float("inf")
     cost = np.full((p, q), inf)
@@ -373,9 +387,11 @@ def _apply(verts, face_tris, plans):
     wall_faces = {w.face for p in plans for w in p.walls}
     new_id, coords = {}, []
     for p in plans:
-        for v, src in p.moves.items():
-            other = [c for c in range(3) if c != p.walls[0].k]
-            out_v[v, other] = verts[src, other]
+        other = [c for c in range(3) if c != p.walls[0].k]
+        if p.moves:
+            v = np.fromiter(p.moves.keys(), np.int64, len(p.moves))
+            src = np.fromiter(p.moves.values(), np.int64, len(p.moves))
+            out_v[np.ix_(v, other)] = verts[np.ix_(src, other)]
         for key, q in p.points.items():
             if key not in new_id:
                 new_id[key] = n + len(coords)
@@ -385,21 +401,22 @@ def _apply(verts, face_tris, plans):
     out = list(face_tris)
     bad = set()
     split = {}                             # old rim edge (lo, hi) -> (u, w, new points in order from u to w)
+    new_walls, old_walls = [], []          # (wall face, triangles): rebuilt and as they were
     for p in plans:
         for w in p.walls:
             top = [rid(x) for x in p.seqs[(w.face, 0)]]
             bot = [rid(x) for x in p.seqs[(w.face, 1)]]
             # Orientation: the wall's old triangle on its first top rim edge runs top[0] -> top[1] or back.
-            first = next(iter(_with_edge(w.tris, w.top[0], w.top[1])))
-            row = w.tris[first].tolist()
+            row = w.tris[_with_edge(w.tris, w.top[0], w.top[1])[0]].tolist()
             forward = row[(row.index(w.top[0]) + 1) % 3] == w.top[1]
-            new = []
-            for t0, t1, b0, b1 in zip(top[:-1], top[1:], bot[:-1], bot[1:]):
-                new += [(t0, t1, b1), (t0, b1, b0)] if forward else [(t1, t0, b0), (b1, t1, b0)]
-            new = np.asarray(new, np.int64)
-            if not _faces_like(out_v, new, verts, w.tris):
-                bad.add(w.face)
+            t0, t1, b0, b1 = (np.asarray(x, np.int64) for x in (top[:-1], top[1:], bot[:-1], bot[1:]))
+            if forward:
+                new = np.stack([np.stack([t0, t1, b1], 1), np.stack([t0, b1, b0], 1)], 1).reshape(-1, 3)
+            else:
+                new = np.stack([np.stack([t1, t0, b0], 1), np.stack([b1, t1, b0], 1)], 1).reshape(-1, 3)
             out[w.face] = new
+            new_walls.append((w.face, p.center, p.walls[0].k, new))
+            old_walls.append(w.tris)
             for seq in (p.seqs[(w.face, 0)], p.seqs[(w.face, 1)]):
                 prev, pending = None, []
                 for x in seq:
@@ -409,78 +426,91 @@ def _apply(verts, face_tris, plans):
                     if pending:
                         split[(min(prev, x), max(prev, x))] = (prev, x, pending)
                     prev, pending = x, []
-    moved = {v for p in plans for v in p.moves if not np.array_equal(out_v[v], verts[v])}
-    # Faces across the rims: triangles on an edge that got points become fans; triangles at a moved
-    # vertex keep their shape; each must face as it did.
+    bad.update(_walls_that_turn(verts, out_v, new_walls, old_walls))
+    at = defaultdict(set)
+    for p in plans:
+        for w in p.walls:
+            for v in w.top + w.bot:
+                at[v].add(w.face)
+    # Faces across the rims, all at once: triangles on an edge that got points become fans, triangles
+    # at a moved vertex keep their shape; each must face as the triangle it comes from did.
+    others = [g for g in range(len(face_tris)) if g not in wall_faces and len(face_tris[g])]
+    if not others:
+        return (out_v, out), bad
+    tris = np.concatenate([np.asarray(face_tris[g], np.int64).reshape(-1, 3) for g in others])
+    face = np.concatenate([np.full(len(face_tris[g]), g, np.int64) for g in others])
+    row = np.concatenate([np.arange(len(face_tris[g]), dtype=np.int64) for g in others])
+    moved = np.nonzero(np.any(out_v[:n] != verts, axis=1))[0]
+    touched = np.isin(tris, moved).any(axis=1)
     nv = len(out_v)
     split_keys = np.fromiter((lo * nv + hi for lo, hi in split), np.int64, len(split))
-    moved_ids = np.fromiter(moved, np.int64, len(moved))
-    checks = []                            # (face, row, fan triangle)
-    for g, tris in enumerate(face_tris):
-        if g in wall_faces or not len(tris):
-            continue
-        tris = np.asarray(tris, np.int64)
-        touched = np.isin(tris, moved_ids).any(axis=1) if len(moved_ids) else None
-        a, b = tris, np.roll(tris, -1, axis=1)
-        on_split = np.isin(np.minimum(a, b) * nv + np.maximum(a, b), split_keys).any(axis=1)
-        rows = []
-        for r in np.nonzero(on_split)[0].tolist():
-            tri = tris[r].tolist()
-            edges = {}
-            for i in range(3):
-                a, b = tri[i], tri[(i + 1) % 3]
-                sp = split.get((min(a, b), max(a, b)))
-                if sp is not None:
-                    edges[(a, b)] = sp[2] if sp[0] == a else sp[2][::-1]
-            fan = _fan(out_v, tri, edges)
-            if fan is None:
-                bad.update(_walls_at(plans, tri))
-                fan = [tri]
-            rows.append((r, fan))
-            checks.extend((g, r, t) for t in fan)
-        if touched is not None and touched.any():
-            t = tris[touched]
-            n_old = np.cross(verts[t[:, 1]] - verts[t[:, 0]], verts[t[:, 2]] - verts[t[:, 0]])
-            n_new = np.cross(out_v[t[:, 1]] - out_v[t[:, 0]], out_v[t[:, 2]] - out_v[t[:, 0]])
-            for tri in t[np.einsum("ij,ij->i", n_old, n_new) <= 0].tolist():
-                bad.update(_walls_at(plans, tri))
-        if rows:
-            keep = np.ones(len(tris), bool)
-            extra = []
-            for r, fan in rows:
-                keep[r] = False
-                extra.extend(fan)
-            out[g] = np.concatenate([tris[keep], np.asarray(extra, np.int64).reshape(-1, 3)])
-    # Every fan triangle must face like the triangle it replaces (one batch).
-    if checks:
-        new = np.asarray([t for _, _, t in checks], np.int64)
-        old = np.asarray([face_tris[g][r] for g, r, _ in checks], np.int64)
+    e0, e1 = tris, np.roll(tris, -1, axis=1)
+    on_split = np.isin(np.minimum(e0, e1) * nv + np.maximum(e0, e1), split_keys).any(axis=1)
+    check_new, check_old = [tris[touched & ~on_split]], [tris[touched & ~on_split]]
+    fans = defaultdict(list)               # face -> [(row, fan)]
+    for i in np.nonzero(on_split)[0].tolist():
+        tri = tris[i].tolist()
+        edges = {}
+        for k in range(3):
+            a, b = tri[k], tri[(k + 1) % 3]
+            sp = split.get((min(a, b), max(a, b)))
+            if sp is not None:
+                edges[(a, b)] = sp[2] if sp[0] == a else sp[2][::-1]
+        fan = _fan(out_v, tri, edges)
+        if fan is None:
+            bad.update(_walls_at(at, tri))
+            fan = [tri]
+        fans[int(face[i])].append((int(row[i]), fan))
+        check_new.append(np.asarray(fan, np.int64).reshape(-1, 3))
+        check_old.append(np.repeat(tris[i:i + 1], len(fan), axis=0))
+    new, old = np.concatenate(check_new), np.concatenate(check_old)
+    if len(new):
         n_new = np.cross(out_v[new[:, 1]] - out_v[new[:, 0]], out_v[new[:, 2]] - out_v[new[:, 0]])
         n_old = np.cross(verts[old[:, 1]] - verts[old[:, 0]], verts[old[:, 2]] - verts[old[:, 0]])
         for i in np.nonzero(np.einsum("ij,ij->i", n_new, n_old) <= 0)[0].tolist():
-            bad.update(_walls_at(plans, old[i].tolist()))
+            bad.update(_walls_at(at, old[i].tolist()))
+    for g, items in fans.items():
+        t = np.asarray(face_tris[g], np.int64)
+        keep = np.ones(len(t), bool)
+        keep[[r for r, _ in items]] = False
+        out[g] = np.concatenate([t[keep], np.asarray([x for _, fan in items for x in fan], np.int64).reshape(-1, 3)])
     return (out_v, out), bad
 
 
-def _walls_at(plans, tri):
-    """The walls with a rim vertex among the triangle's vertices."""
-    return {w.face for p in plans for w in p.walls if set(tri) & set(w.top + w.bot)}
+def _walls_that_turn(verts, out_v, new_walls, old_walls):
+    """Faces of rebuilt walls with a triangle of zero area or facing the other way round the axis than
+    the wall faced (outward for a post, inward for a bore: one sign over a whole circular wall)."""
+    if not new_walls:
+        return set()
+    wid_new = np.concatenate([np.full(len(t), i) for i, (_, _, _, t) in enumerate(new_walls)])
+    wid_old = np.concatenate([np.full(len(t), i) for i, t in enumerate(old_walls)])
+    radial = []
+    for P, tr, wid in ((out_v, np.concatenate([t for _, _, _, t in new_walls]), wid_new),
+                       (verts, np.concatenate(old_walls), wid_old)):
+        nrm = np.cross(P[tr[:, 1]] - P[tr[:, 0]], P[tr[:, 2]] - P[tr[:, 0]])
+        c = P[tr].mean(axis=1)
+        ks = np.array([k for _, _, k, _ in new_walls])[wid]
+        cen = np.array([cc for _, cc, _, _ in new_walls])[wid]          # (x, y) of the circle across the axis
+        rad = c.copy()
+        for k in range(3):
+            sel = ks == k
+            other = [j for j in range(3) if j != k]
+            rad[sel, k] = 0.0
+            rad[np.ix_(sel, other)] = c[np.ix_(sel, other)] - cen[sel]
+        radial.append((np.einsum("ij,ij->i", nrm, rad), np.linalg.norm(nrm, axis=1)))
+    (d_new, len_new), (d_old, _) = radial
+    sign_old = np.sign(np.bincount(wid_old, weights=d_old, minlength=len(new_walls)))
+    turned = (np.sign(d_new) != sign_old[wid_new]) | (len_new == 0)
+    return {new_walls[i][0] for i in np.unique(wid_new[turned]).tolist()}
+
+
+def _walls_at(at, tri):
+    """The walls with a rim vertex among the triangle's vertices (at: vertex -> wall faces)."""
+    return {f for v in tri for f in at.get(v, ())}
 
 
 def _with_edge(tris, u, w):
     return np.nonzero(((tris == u).any(axis=1)) & ((tris == w).any(axis=1)))[0].tolist()
-
-
-def _faces_like(new_v, new, old_v, old):
-    """Every new triangle non-degenerate and facing like the old triangle nearest to it."""
-    n_new = np.cross(new_v[new[:, 1]] - new_v[new[:, 0]], new_v[new[:, 2]] - new_v[new[:, 0]])
-    n_old = np.cross(old_v[old[:, 1]] - old_v[old[:, 0]], old_v[old[:, 2]] - old_v[old[:, 0]])
-    c_new, c_old = new_v[new].mean(axis=1), old_v[old].mean(axis=1)
-    for c in range(0, len(new), 256):
-        near = np.argmin(np.linalg.norm(c_new[c:c + 256, None] - c_old[None], axis=2), axis=1)
-        if not np.all(np.einsum("ij,ij->i", n_new[c:c + 256], n_old[near]) > 0):
-            return False
-    return True
 
 
 def _fan(verts, tri, edges):
@@ -569,20 +599,6 @@ def _start_ccw(cycle, start, xy):
     return cycle[i:] + cycle[:i]
 
 
-def _unwrap(a):
-    out = [a[0]]
-    for t in a[1:]:
-        d = (t - out[-1] + np.pi) % (2.0 * np.pi) - np.pi
-        out.append(out[-1] + d)
-    return out
-
-
 def _adist(a, b):
     d = abs(a - b) % (2.0 * np.pi)
     return min(d, 2.0 * np.pi - d)
-
-
-def _within(t, lo, hi, eps):
-    """Angle t strictly inside the arc lo -> hi (counter-clockwise), by more than eps."""
-    rel = (t - lo) % (2.0 * np.pi)
-    return eps < rel < (hi - lo) - eps

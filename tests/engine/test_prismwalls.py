@@ -11,89 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import qi_oracle
+from wall_meshes import Mesh, arc, cylinder, scene_of, strip
 from AppelWorkbench.engine import visibility
 from AppelWorkbench.engine.prismwalls import align_walls
-from AppelWorkbench.engine.scene import Camera, Scene, SceneObject, KIND_SOLID
-
-
-class Mesh:
-    """Vertices and per-face triangles, built face by face with shared vertices by exact position."""
-
-    def __init__(self):
-        self.index, self.coords, self.faces = {}, [], []
-
-    def vid(self, p):
-        key = tuple(float(c) for c in p)
-        if key not in self.index:
-            self.index[key] = len(self.coords)
-            self.coords.append(key)
-        return self.index[key]
-
-    def face(self, tris):
-        self.faces.append(np.asarray(tris, np.int64).reshape(-1, 3))
-        return len(self.faces) - 1
-
-    @property
-    def verts(self):
-        return np.asarray(self.coords, np.float64)
-
-
-def _arc(c, r, z, a0, a1, n, axis=2, phase=0.0):
-    """n segments of a circle arc a0 -> a1 at level z across the axis (inner points shifted by phase of
-    a segment, as a mesher sampling this rim on its own might)."""
-    t = np.linspace(a0, a1, n + 1)
-    t[1:-1] += phase * (a1 - a0) / n
-    pts = np.zeros((n + 1, 3))
-    other = [i for i in range(3) if i != axis]
-    pts[:, other[0]] = c[0] + r * np.cos(t)
-    pts[:, other[1]] = c[1] + r * np.sin(t)
-    pts[:, axis] = z
-    return pts, t
-
-
-def _strip(m, top, ttop, bot, tbot, outward=True):
-    """Triangles of a wall strip between two rims (vertex ids and angles), merging by angle."""
-    tris, i, j = [], 0, 0
-    while i < len(top) - 1 or j < len(bot) - 1:
-        if j == len(bot) - 1 or (i < len(top) - 1 and ttop[i + 1] <= tbot[j + 1]):
-            tri = (top[i], bot[j], top[i + 1])
-            i += 1
-        else:
-            tri = (top[i], bot[j], bot[j + 1])
-            j += 1
-        tris.append(tri if outward else tri[::-1])
-    return tris
-
-
-def cylinder(m, c=(0.0, 0.0), r=5.0, z0=0.0, z1=10.0, n_top=(13, 14), n_bot=(14, 13), phase=(0.5, 0.0),
-             axis=2, cuts=(0.0, np.pi), caps=True):
-    """A closed cylinder (two half walls meeting at the cut angles, caps fanned from their centres):
-    the face ids of its walls. Each half wall's top rim has n_top[h] segments, its bottom n_bot[h]."""
-    walls, rims = [], {z0: [], z1: []}
-    other = [i for i in range(3) if i != axis]
-    for h, (a0, a1) in enumerate([(cuts[0], cuts[1]), (cuts[1], cuts[0] + 2 * np.pi)]):
-        tp, tt = _arc(c, r, z1, a0, a1, n_top[h], axis, phase[0])
-        bp, tb = _arc(c, r, z0, a0, a1, n_bot[h], axis, phase[1])
-        if h == 0:
-            first = tp[0], bp[0]
-        else:                                   # the full turn ends exactly where it began
-            tp[-1], bp[-1] = first
-        top, bot = [m.vid(p) for p in tp], [m.vid(p) for p in bp]
-        rims[z1] += top[:-1]
-        rims[z0] += bot[:-1]
-        walls.append(m.face(_strip(m, top, tt, bot, tb, outward=axis != 1)))
-    if caps:
-        for z, up in ((z1, True), (z0, False)):
-            cen = np.zeros(3)
-            cen[other] = c
-            cen[axis] = z
-            ci = m.vid(cen)
-            ring = rims[z]
-            tris = [(ci, ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring))]
-            if up == (axis == 1):
-                tris = [t[::-1] for t in tris]
-            m.face(tris)
-    return walls
+from AppelWorkbench.engine.scene import Camera
 
 
 def directed_edges(face_tris):
@@ -186,10 +107,10 @@ def test_a_tilted_cylinder_and_a_cone_are_left_as_meshed_with_a_reason():
     assert np.array_equal(v, v0 @ rot.T)
     # A cone, tapered by less than the deflection: its rims are circles of different radii.
     c = Mesh()
-    tp, tt = _arc((0, 0), 4.9, 10.0, 0, np.pi, 13, phase=0.5)
-    bp, tb = _arc((0, 0), 5.0, 0.0, 0, np.pi, 14)
+    tp, tt = arc((0, 0), 4.9, 10.0, 0, np.pi, 13, phase=0.5)
+    bp, tb = arc((0, 0), 5.0, 0.0, 0, np.pi, 14)
     top, bot = [c.vid(p) for p in tp], [c.vid(p) for p in bp]
-    w = c.face(_strip(c, top, tt, bot, tb))
+    w = c.face(strip(c, top, tt, bot, tb))
     v, f, rep = align_walls(c.verts, list(c.faces), [w], deflection=0.2)
     assert rep.aligned == 0 and rep.skipped == {"its rims are not on one circle": 1}
     assert np.array_equal(v, c.verts) and np.array_equal(f[w], c.faces[w])
@@ -204,7 +125,7 @@ def test_a_prism_of_another_profile_is_left_as_meshed():
     ell = lambda t, z: np.stack([6 * np.cos(t), 3 * np.sin(t), np.full_like(t, z)], axis=1)  # noqa: E731
     top = [m.vid(p) for p in ell(t_top, 8.0)]
     bot = [m.vid(p) for p in ell(t_bot, 0.0)]
-    w = m.face(_strip(m, top, t_top, bot, t_bot))
+    w = m.face(strip(m, top, t_top, bot, t_bot))
     v, f, rep = align_walls(m.verts, list(m.faces), [w], deflection=0.2)
     assert rep.aligned == 0 and rep.skipped == {"its rims are not on one circle": 1}
     assert np.array_equal(f[w], m.faces[w])
@@ -229,21 +150,15 @@ def test_property_any_staggered_sampling_aligns_closed_and_exact(nt0, nt1, nb0, 
         assert np.abs(np.hypot(v[wv, 0], v[wv, 1]) - r).max() < 1e-9 * r
 
 
-def _scene(verts, face_tris):
-    faces = [[list(t)] for tris in face_tris for t in tris.tolist()]
-    patch = [g for g, tris in enumerate(face_tris) for _ in range(len(tris))]
-    return Scene.from_polygons(verts, faces, face_patch=patch, objects=[SceneObject("C", KIND_SOLID)])
-
-
 def test_seen_from_above_the_sliver_contours_go_and_qi_still_equals_a_ray_count():
     """A staggered cylinder seen along its axis: before, the walls' slivers face alternately toward and
     away from the eye, so nearly every edge between two of them is a contour; after, only the rim is."""
     m = Mesh()
     walls = cylinder(m, n_top=(27, 26), n_bot=(26, 27), phase=(0.5, 0.0))
     cam = Camera.orthographic((0, 0, 1), up=(0, 1, 0))
-    before = _scene(m.verts, m.faces)
+    before = scene_of(m.verts, m.faces)
     v, f, rep = align_walls(m.verts, [t.copy() for t in m.faces], walls, deflection=0.2)
-    after = _scene(v, f)
+    after = scene_of(v, f)
     pb = visibility.hidden_line_pieces(before, cam)
     pa = visibility.hidden_line_pieces(after, cam)
     wv = np.unique(np.concatenate([f[w] for w in walls]))
@@ -271,8 +186,8 @@ def test_a_wall_whose_neighbour_would_fold_is_left_as_meshed(lens_at, n_top, n_b
     m = Mesh()
     walls, rings = [], {0.0: [], 10.0: []}
     for h, (a0, a1) in enumerate([(0.0, np.pi), (np.pi, 2 * np.pi)]):
-        tp, tt = _arc((0, 0), 5.0, 10.0, a0, a1, n_top, phase=0.5)
-        bp, tb = _arc((0, 0), 5.0, 0.0, a0, a1, n_bot)
+        tp, tt = arc((0, 0), 5.0, 10.0, a0, a1, n_top, phase=0.5)
+        bp, tb = arc((0, 0), 5.0, 0.0, a0, a1, n_bot)
         if h == 0:
             first = tp[0], bp[0]
         else:
@@ -280,7 +195,7 @@ def test_a_wall_whose_neighbour_would_fold_is_left_as_meshed(lens_at, n_top, n_b
         top, bot = [m.vid(p) for p in tp], [m.vid(p) for p in bp]
         rings[10.0] += top[:-1]
         rings[0.0] += bot[:-1]
-        walls.append(m.face(_strip(m, top, tt, bot, tb, outward=False)))
+        walls.append(m.face(strip(m, top, tt, bot, tb, outward=False)))
     # The cap (only its triangles on the rim matter here): each rim edge's triangle to an outer corner,
     # split at a vertex a quarter of the way from the chord into the lens.
     ring = rings[lens_at]

@@ -1,0 +1,79 @@
+"""The cost of re-meshing cylinder walls along their axis (engine/prismwalls.py) as the wall count grows.
+
+Grids of closed cylinders whose rims are sampled at other angles (as a mesher samples B-spline walls),
+two half walls each; align_walls timed alone (median of 3), beside the same grid's hidden lines seen
+along the axis with and without the alignment (QI, single-threaded, median of 3), so the one-time
+cost is read against what it saves per view. Writes bench/results/walls.json.
+
+    /usr/bin/python3 bench/bench_walls.py [--quick]
+"""
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+for p in (ROOT, os.path.join(ROOT, "tests", "engine")):
+    if p not in sys.path:
+        sys.path.insert(0, p)
+
+import numpy as np  # noqa: E402
+
+from AppelWorkbench.engine import visibility  # noqa: E402
+from AppelWorkbench.engine.prismwalls import align_walls  # noqa: E402
+from AppelWorkbench.engine.scene import Camera  # noqa: E402
+from wall_meshes import Mesh, cylinder, scene_of  # noqa: E402
+
+RESULTS = os.path.join(ROOT, "bench", "results", "walls.json")
+
+
+def median_time(fn, repeats):
+    ts, out = [], None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts), out
+
+
+def grid(n):
+    m, walls = Mesh(), []
+    g = int(np.ceil(np.sqrt(n)))
+    for i in range(n):
+        walls += cylinder(m, c=(12.0 * (i % g), 12.0 * (i // g)), n_top=(27, 26), n_bot=(26, 27), phase=(0.5, 0.0))
+    return m, walls
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller grids")
+    args = ap.parse_args(argv)
+    sizes = [10, 100] if args.quick else [10, 100, 300, 1000]
+    cam = Camera.orthographic((0, 0, 1), up=(0, 1, 0))
+    rows = []
+    for n in sizes:
+        m, walls = grid(n)
+        t_align, (v, f, rep) = median_time(lambda: align_walls(m.verts, list(m.faces), walls, deflection=0.2), 3)
+        row = {"cylinders": n, "walls": len(walls), "triangles": int(sum(len(t) for t in m.faces)),
+               "triangles_aligned": int(sum(len(t) for t in f)), "align_s": t_align, "aligned": rep.aligned}
+        if n <= 300:
+            for tag, (vv, ff) in (("kept", (m.verts, m.faces)), ("aligned", (v, f))):
+                sc = scene_of(vv, ff)
+                t_qi, p = median_time(lambda: visibility.hidden_line_pieces(sc, cam), 3)
+                row[f"qi_top_view_{tag}_s"] = t_qi
+                row[f"contours_{tag}"] = int(p["stats"]["contours"])
+        row["align_us_per_wall"] = 1e6 * t_align / len(walls)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    os.makedirs(os.path.dirname(RESULTS), exist_ok=True)
+    with open(RESULTS, "w") as fh:
+        json.dump({"rows": rows, "loadavg": list(os.getloadavg())}, fh, indent=1)
+    print(f"wrote {RESULTS}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
