@@ -136,9 +136,12 @@ def _extract_one(acc, item, linear, tess):
         if planar[i] and nb is not None:
             plane_normal[i] = nb
     if tess.align_walls:
-        verts, face_tris, walls = align_walls(verts, face_tris, [i for i in range(len(faces)) if not planar[i]],
-                                              float(linear))
-        acc.walls.append(walls)
+        try:
+            verts, face_tris, walls = align_walls(verts, face_tris, [i for i in range(len(faces)) if not planar[i]],
+                                                  float(linear))
+            acc.walls.append(walls)
+        except Exception as e:  # a fault of ours: the mesher's walls still make a right drawing
+            acc.warnings.append(f"{item.name}: cylinder walls kept as meshed (their alignment failed: {e})")
     base = acc.n_vertices
 
     for kind, face_ids in groups:

@@ -137,3 +137,20 @@ def test_prism_walls_stand_exactly_along_their_axis_and_the_mesh_stays_closed(mo
         e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
         _, count = np.unique(e, axis=0, return_counts=True)
         assert np.all(count == 2), f"{name} object {o}: edges on {sorted(set(count.tolist()))} triangles"
+
+
+def test_a_failing_wall_alignment_keeps_the_meshers_walls_with_a_warning(monkeypatch):
+    """A fault in the alignment must not cost the user the drawing: the scene comes out with the
+    mesher's walls, the same as with align_walls off, and says why."""
+    import AppelWorkbench.app.extract as extract
+
+    def broken(*args):
+        raise RuntimeError("index out of range")
+
+    shape = _read("as1-oc-214.stp")
+    plain = extract_shapes([ShapeItem("Model", shape)], Tessellation(align_walls=False))
+    monkeypatch.setattr(extract, "align_walls", broken)
+    scene = extract_shapes([ShapeItem("Model", shape)], Tessellation())
+    assert np.array_equal(scene.triangles, plain.triangles) and np.array_equal(scene.vertices, plain.vertices)
+    assert any("cylinder walls kept as meshed" in w and "index out of range" in w for w in scene.warnings)
+    assert scene.walls.aligned == 0
