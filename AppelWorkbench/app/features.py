@@ -21,7 +21,7 @@ from . import techdraw
 from .page_views import (add_part_view, own_view, owned_views, page_of, page_point, remove_shaded_view,  # noqa: F401
                          symbol_view, update_owned_views)
 
-SCHEMA = 2          # bump when properties change; setup() migrates older objects on restore
+SCHEMA = 3          # bump when properties change; setup() migrates older objects on restore
 ACCURACY = list(presets.NAMES)   # the accuracy study's presets, the same as the CLI's --preset
 SHADOW_OUTLINES = ["exact", "segments", "none"]
 PART_VIEW = ["none", "under"]
@@ -49,6 +49,8 @@ PROPERTIES = [
     ("Accuracy", "App::PropertyEnumeration", "Scene",
      "Accuracy preset (docs/accuracy.md): tessellation of curved faces; choosing one also sets Spacing and "
      "Method to the study's cheapest settings for it", ACCURACY),
+    ("AlignWalls", "App::PropertyBool", "Scene", "Re-mesh cylinder walls along a coordinate axis so all rims on one "
+     "circle match (clean top views, docs/hidden-lines.md); off: the mesher's walls as they are", True),
     ("ViewDirection", "App::PropertyVector", "Camera", "Direction from the target toward the eye", (1, -1, 1)),
     ("UpVector", "App::PropertyVector", "Camera", "Up direction of the picture", (0, 0, 1)),
     ("AutoTarget", "App::PropertyBool", "Camera", "Aim at the centre of the sources' bounding box", True),
@@ -273,7 +275,8 @@ def scene_of(obj):
     import Part
     items = [extract.ShapeItem(o.Name, Part.getShape(o), o.Label, float(tones[i]) if i < len(tones) else 1.0)
              for i, o in enumerate(sources)]
-    return extract.extract_shapes(items, extract.Tessellation(linear=linear, angular=angular))
+    return extract.extract_shapes(items, extract.Tessellation(linear=linear, angular=angular,
+                                                              align_walls=bool(obj.AlignWalls)))
 
 
 def settings_of(obj, page=None):

@@ -185,6 +185,7 @@ def test_saved_view_reopens_migrates_recomputes_and_exports_in_fresh_freecadcmd(
     sv = features.make_shaded_view([box, plate], title="Reopened")
     # An "old file": a property that a later schema added is missing and the schema is 0.
     sv.removeProperty("FTone")
+    sv.removeProperty("AlignWalls")                          # schema 3's
     sv.SchemaVersion = 0
     saved, again = str(tmp_path / "v.FCStd"), str(tmp_path / "v2.FCStd")
     doc.saveAs(saved)
@@ -193,7 +194,7 @@ def test_saved_view_reopens_migrates_recomputes_and_exports_in_fresh_freecadcmd(
     assert rc == 0 and res.get("ok"), out[-3000:] + res.get("error", "")
     assert res["proxy"] == "AppelWorkbench.app.features.ShadedView" and not res["gui_up"]
     assert os.path.join("home", "Mod", "AppelWorkbench") in res["module_file"]   # found through Mod
-    assert "FTone" in res["props"] and res["schema"] == features.SCHEMA
+    assert "FTone" in res["props"] and "AlignWalls" in res["props"] and res["schema"] == features.SCHEMA
     assert res["status"] == "ok" and not res["invalid"] and not res["svg_same"]
     # Export the recomputed file from yet another fresh (offscreen) freecadcmd; check both files.
     page = features.page_of(sv)
@@ -322,3 +323,17 @@ def test_schema_1_view_keeps_its_accuracy_and_spacing_when_the_presets_grow(doc)
     sv.Proxy.setup(sv)                                       # what onDocumentRestored runs
     assert len(sv.getEnumerationsOfProperty("Accuracy")) == 5 and sv.Accuracy == "fine"
     assert sv.Spacing.Value == 2.5 and sv.SchemaVersion == features.SCHEMA
+
+
+def test_align_walls_property_reaches_the_extraction(doc):
+    """AlignWalls on (the default) re-meshes as1-oc-214's B-spline cylinder walls; off keeps the mesher's."""
+    from shared_models import AS1
+    if not os.path.exists(AS1):
+        pytest.skip("needs ../shared/models/as1-oc-214.stp")
+    part = doc.addObject("Part::Feature", "AS1")
+    part.Shape = Part.read(AS1)
+    sv = features.make_shaded_view([part], title="Walls")
+    assert sv.AlignWalls is True
+    assert features.scene_of(sv).walls.aligned == 70
+    sv.AlignWalls = False
+    assert features.scene_of(sv).walls.aligned == 0
