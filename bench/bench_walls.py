@@ -13,9 +13,7 @@ bolt, the mesher's walls beside the aligned ones (needs FreeCAD and ../shared/mo
 import argparse
 import json
 import os
-import statistics
 import sys
-import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 for p in (ROOT, os.path.join(ROOT, "tests", "engine")):
@@ -27,20 +25,12 @@ import numpy as np  # noqa: E402
 from AppelWorkbench.engine import visibility  # noqa: E402
 from AppelWorkbench.engine.prismwalls import align_walls  # noqa: E402
 from AppelWorkbench.engine.scene import Camera  # noqa: E402
+from bench.timing import median_time  # noqa: E402
 from wall_meshes import Mesh, cylinder, scene_of  # noqa: E402
 
 RESULTS = os.path.join(ROOT, "bench", "results", "walls.json")
 FIGURE = os.path.join(ROOT, "docs", "img", "walls_top_view_hidden.png")
 AS1 = os.path.join(ROOT, "..", "shared", "models", "as1-oc-214.stp")
-
-
-def median_time(fn, repeats):
-    ts, out = [], None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts), out
 
 
 def grid(n):
