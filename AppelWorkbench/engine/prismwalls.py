@@ -12,7 +12,7 @@ over and over in a top view, where the B-rep has one circle.
 `align_walls` re-meshes such walls so that, seen along their axis, all rims on one circle are one and
 the same polyline, bit for bit:
 - Circular walls (rims on one circle, within a hundredth of the deflection) are grouped by circle and
-  axis. The group's reference angles are its rims' end vertices (B-rep vertices, never moved) and, in
+  axis. The group's reference angles are its rims' end vertices (B-rep vertices, never slid) and, in
   each arc between two of them, the vertices of the rim with the most there. Every rim then moves each
   of its vertices to a reference angle (the nearest, in order, by dynamic programming) and gets a new
   point at each reference angle it has no vertex for. A moved vertex slides along its circle (at most
@@ -32,6 +32,8 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .triangulate import triangulate_polygon
 
 MAX_TILT = 0.1          # |normal . axis| of every wall triangle below this: a wall along the axis
 CIRCLE_TOL = 0.01       # rims on one circle: within this share of the deflection of it
@@ -516,7 +518,7 @@ def _with_edge(tris, u, w):
 def _fan(verts, tri, edges):
     """Triangles covering a triangle with points inserted on its edges, or None: a fan from the corner
     opposite the one edge with points (the caller checks each faces the triangle's way), else ear
-    clipping in the triangle's plane."""
+    clipping (triangulate_polygon) in the triangle's plane."""
     if len(edges) == 1:
         (u, w), pts = next(iter(edges.items()))
         c = next(v for v in tri if v not in (u, w))
@@ -527,40 +529,13 @@ def _fan(verts, tri, edges):
         u, w = tri[i], tri[(i + 1) % 3]
         poly.append(u)
         poly.extend(edges.get((u, w), ()))
-    q = verts[poly]
     n = np.cross(verts[tri[1]] - verts[tri[0]], verts[tri[2]] - verts[tri[0]])
     ax = int(np.argmax(np.abs(n)))
-    uv = q[:, [c for c in range(3) if c != ax]]
-    sign = (1.0 if n[ax] > 0 else -1.0) * (-1.0 if ax == 1 else 1.0)   # (x, z) is left-handed across y
-    out = _ear_clip(uv, sign)
-    return None if out is None else [[poly[a], poly[b], poly[c]] for a, b, c in out]
-
-
-def _ear_clip(uv, sign):
-    """Triangles (index triples) of a simple polygon given counter-clockwise for sign > 0, or None."""
-    idx = list(range(len(uv)))
-
-    def cross(a, b, c):
-        return sign * ((uv[b, 0] - uv[a, 0]) * (uv[c, 1] - uv[a, 1]) - (uv[b, 1] - uv[a, 1]) * (uv[c, 0] - uv[a, 0]))
-
-    out = []
-    while len(idx) > 3:
-        for i in range(len(idx)):
-            a, b, c = idx[i - 1], idx[i], idx[(i + 1) % len(idx)]
-            if cross(a, b, c) <= 0:
-                continue
-            if any(cross(a, b, x) >= 0 and cross(b, c, x) >= 0 and cross(c, a, x) >= 0
-                   for x in idx if x not in (a, b, c)):
-                continue
-            out.append((a, b, c))
-            idx.pop(i)
-            break
-        else:
-            return None
-    if cross(*idx) <= 0:
-        return None
-    out.append(tuple(idx))
-    return out
+    uv = verts[poly][:, [c for c in range(3) if c != ax]]
+    if (n[ax] > 0) == (ax == 1):          # mirrored, so the polygon runs counter-clockwise in 2D
+        uv[:, 0] = -uv[:, 0]              # ((x, z) is left-handed across y)
+    out = triangulate_polygon(uv, [list(range(len(poly)))], strict=True)
+    return None if out is None or len(out) != len(poly) - 2 else [[poly[a], poly[b], poly[c]] for a, b, c in out]
 
 
 def _rim_path(edges):

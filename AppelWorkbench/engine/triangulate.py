@@ -50,14 +50,18 @@ def _visible(pts, ring, hole, hx, hy, j):
     return True
 
 
-def triangulate_polygon(points2d, loops):
+def triangulate_polygon(points2d, loops, strict=False):
     """Triangulate a polygon given by 2D points and loops (outer first, CCW or not; holes after).
 
     Returns a list of (i, j, k) indices into points2d, counter-clockwise like the outer loop made CCW.
+    A remainder with no ear left (collinear or self-touching) is fanned. strict: the outer loop must run
+    counter-clockwise as given and every corner clipped must turn left, else None (no fan, no turning).
     """
     pts = [tuple(p) for p in np.asarray(points2d, dtype=float)]
     outer = list(loops[0])
     if _signed_area2(np.array([pts[i] for i in outer])) < 0:
+        if strict:
+            return None
         outer = outer[::-1]
     holes = []
     for h in loops[1:]:
@@ -96,11 +100,17 @@ def triangulate_polygon(points2d, loops):
                 clipped = True
                 break
         if not clipped:  # degenerate remainder (collinear or self-touching): fan it
+            if strict:
+                return None
             for i in range(1, len(idx) - 1):
                 if _orient(pts[idx[0]], pts[idx[i]], pts[idx[i + 1]]) != 0:
                     tris.append((idx[0], idx[i], idx[i + 1]))
             idx = []
             break
-    if len(idx) == 3 and _orient(pts[idx[0]], pts[idx[1]], pts[idx[2]]) != 0:
-        tris.append(tuple(idx))
+    if len(idx) == 3:
+        o = _orient(pts[idx[0]], pts[idx[1]], pts[idx[2]])
+        if strict and not o > 0:
+            return None
+        if o != 0:
+            tris.append(tuple(idx))
     return tris

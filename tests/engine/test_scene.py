@@ -47,6 +47,27 @@ def test_polygon_with_hole_triangulates_to_its_area():
     assert s.n_edges == 8
 
 
+def test_strict_triangulation_refuses_what_the_lenient_one_repairs():
+    """triangulate_polygon(strict=True) (used to fan a triangle split by new rim points,
+    engine/prismwalls.py): the same ears as the lenient call for a counter-clockwise simple polygon;
+    None for the loop given clockwise (the lenient call turns it round) and for a self-crossing loop
+    whose last corner turns right (the lenient call keeps that triangle, clockwise)."""
+    from AppelWorkbench.engine.triangulate import triangulate_polygon
+
+    pts = np.array([[0, 0], [4, 0], [4, 3], [2, 1], [0, 3]], float)   # concave at (2, 1)
+    ring = [list(range(5))]
+    tris = triangulate_polygon(pts, ring, strict=True)
+    assert tris == triangulate_polygon(pts, ring) and len(tris) == 3
+    assert triangulate_polygon(pts, [ring[0][::-1]], strict=True) is None
+    assert len(triangulate_polygon(pts, [ring[0][::-1]])) == 3
+    bow = np.array([[0, 0], [2, 2], [2, 0], [0, 2], [-1, 1]], float)   # crosses itself, area > 0
+    assert triangulate_polygon(bow, [list(range(5))], strict=True) is None
+    lenient = triangulate_polygon(bow, [list(range(5))])
+    turn = [(bow[b, 0] - bow[a, 0]) * (bow[c, 1] - bow[a, 1]) - (bow[b, 1] - bow[a, 1]) * (bow[c, 0] - bow[a, 0])
+            for a, b, c in lenient]
+    assert len(lenient) == 3 and min(turn) < 0
+
+
 def test_json_round_trip_keeps_everything():
     s = primitives.box_on_plate()
     d = json.loads(json.dumps(s.to_json_dict()))
