@@ -184,10 +184,10 @@ def _wall(verts, across, tris, f, tol, report):
     if closed:
         # A band: cut at its edge across the rims whose ends are closest across the axis (the seam),
         # both rims run counter-clockwise across the axis.
-        across = [(a, b) if level[a] else (b, a) for a, b in uniq[count == 2].tolist() if level[a] != level[b]]
-        if not across:
+        seams = [(a, b) if level[a] else (b, a) for a, b in uniq[count == 2].tolist() if level[a] != level[b]]
+        if not seams:
             return None
-        a0, b0 = min(across, key=lambda ab: float(np.sum((xy[ab[0]] - xy[ab[1]]) ** 2)))
+        a0, b0 = min(seams, key=lambda ab: float(np.sum((xy[ab[0]] - xy[ab[1]]) ** 2)))
         top, bot = _start_ccw(top, a0, xy), _start_ccw(bot, b0, xy)
         top, bot = top + top[:1], bot + bot[:1]
     else:
@@ -486,13 +486,14 @@ def _walls_that_turn(verts, out_v, new_walls, old_walls):
         return set()
     wid_new = np.concatenate([np.full(len(t), i) for i, (_, _, _, t) in enumerate(new_walls)])
     wid_old = np.concatenate([np.full(len(t), i) for i, t in enumerate(old_walls)])
+    axis_of = np.array([k for _, _, k, _ in new_walls])
+    centre_of = np.array([cc for _, cc, _, _ in new_walls])            # (x, y) of the circle across the axis
     radial = []
     for P, tr, wid in ((out_v, np.concatenate([t for _, _, _, t in new_walls]), wid_new),
                        (verts, np.concatenate(old_walls), wid_old)):
         nrm = np.cross(P[tr[:, 1]] - P[tr[:, 0]], P[tr[:, 2]] - P[tr[:, 0]])
         c = P[tr].mean(axis=1)
-        ks = np.array([k for _, _, k, _ in new_walls])[wid]
-        cen = np.array([cc for _, cc, _, _ in new_walls])[wid]          # (x, y) of the circle across the axis
+        ks, cen = axis_of[wid], centre_of[wid]
         rad = c.copy()
         for k in range(3):
             sel = ks == k
