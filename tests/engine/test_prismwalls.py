@@ -30,11 +30,6 @@ def assert_closed_and_oriented(face_tris):
     assert all((b, a) in fwd for a, b in fwd), "an edge used once (a hole)"
 
 
-def volume(verts, face_tris):
-    t = np.concatenate(face_tris)
-    return float(np.einsum("ij,ij->i", verts[t[:, 0]], np.cross(verts[t[:, 1]], verts[t[:, 2]])).sum() / 6.0)
-
-
 def test_a_staggered_cylinder_comes_out_closed_with_walls_exactly_along_the_axis():
     m = Mesh()
     walls = cylinder(m)
@@ -57,7 +52,7 @@ def test_a_staggered_cylinder_comes_out_closed_with_walls_exactly_along_the_axis
     rim = np.abs(np.hypot(v[wv, 0], v[wv, 1]) - 5.0)
     assert rim.max() < 1e-12
     # The solid barely changes: the new points lie on the circle, outside the old chords.
-    assert abs(volume(v, f) - volume(v0, f0)) < 2 * np.pi * 5.0 * 10.0 * 0.2
+    assert abs(scene_of(v, f).signed_volume() - scene_of(v0, f0).signed_volume()) < 2 * np.pi * 5.0 * 10.0 * 0.2
 
 
 def test_a_cylinder_meshed_aligned_already_is_left_as_it_was():
