@@ -100,3 +100,40 @@ def segments_to_layer(layer, seg):
     """Append (M,4) segments as two-point polylines (views of one array: no per-segment copies)."""
     seg = np.ascontiguousarray(seg, dtype=float).reshape(-1, 2, 2)
     layer.polylines.extend(list(seg))
+
+
+def dash_polyline(poly, on, off):
+    """The dashes of a polyline (k, 2) as a list of polylines: `on` mm drawn, `off` mm skipped, the
+    pattern starting afresh at the polyline's first point (as SVG's stroke-dasharray does on each
+    subpath) and running on across its corners. A dash may turn a corner (it keeps that vertex)."""
+    p = np.asarray(poly, float)
+    if len(p) < 2 or not (on > 0 and off >= 0):
+        return [p] if len(p) >= 2 else []
+    if off == 0:
+        return [p]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*(p[1:] - p[:-1]).T))])
+    total = s[-1]
+    if total == 0:
+        return [p[:2].copy()]
+    period = on + off
+    starts = np.arange(0.0, total, period)
+    ends = np.minimum(starts + on, total)
+    x = np.interp(starts, s, p[:, 0]), np.interp(ends, s, p[:, 0])
+    y = np.interp(starts, s, p[:, 1]), np.interp(ends, s, p[:, 1])
+    # The vertices strictly inside each dash (a dash across a corner keeps it).
+    lo = np.searchsorted(s, starts, side="right")
+    hi = np.searchsorted(s, ends, side="left")
+    out = []
+    for k in range(len(starts)):
+        inner = p[lo[k]:hi[k]]
+        out.append(np.vstack([[x[0][k], y[0][k]], inner, [x[1][k], y[1][k]]]) if len(inner)
+                   else np.array([[x[0][k], y[0][k]], [x[1][k], y[1][k]]]))
+    return out
+
+
+def dashed_polylines(layer):
+    """A layer's polylines as they are drawn: split into its dashes when it has a dash pattern."""
+    if not layer.dash:
+        return layer.polylines
+    on, off = layer.dash
+    return [d for p in layer.polylines for d in dash_polyline(p, on, off)]

@@ -339,5 +339,5 @@ class PlotterEmulator:
     def write_png(self, path, dpi=100.0):
         from .atomic import atomic_write
         from .raster import png_bytes, rasterize
-        atomic_write(path, png_bytes(rasterize(self.to_drawing(), dpi=dpi)), mode="wb")
+        atomic_write(path, png_bytes(rasterize(self.to_drawing(), dpi=dpi, antialias=True)), mode="wb")
 

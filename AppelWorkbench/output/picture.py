@@ -12,7 +12,7 @@ PREVIEW_DPI = 150.0
 def write_picture(drawing, outdir, name, png=True, title="Appel shaded drawing"):
     """Both files are encoded before either is written. Returns the paths written."""
     svg = drawing_to_svg(drawing, title=title)
-    data = png_bytes(rasterize(drawing, dpi=PREVIEW_DPI)) if png else None
+    data = png_bytes(rasterize(drawing, dpi=PREVIEW_DPI, antialias=True)) if png else None
     paths = [os.path.join(outdir, f"{name}.svg")]
     atomic_write(paths[0], svg)
     if data is not None:
