@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-KEYS = ("hpgl", "device", "paper", "pen", "rotate", "place", "pen_speed", "two_opt")
+KEYS = ("hpgl", "device", "paper", "pen", "rotate", "place", "pen_speed", "two_opt", "solid_hidden")
 
 
 def add_hpgl_arguments(p):
@@ -17,5 +17,7 @@ def add_hpgl_arguments(p):
     g.add_argument("--rotate", type=int, choices=(0, 90, 180, 270), help="turn the drawing on the paper (degrees)")
     g.add_argument("--place", choices=("center", "origin"), help="centre the page on the paper (default) or put "
                    "its corner on the plotter's origin")
+    g.add_argument("--solid-hidden", action="store_true", default=None,
+                   help="plot hidden lines solid (default: dashed as on the page; e.g. with their own --pen)")
     g.add_argument("--two-opt", type=int, metavar="PASSES", help="2-opt/Or-opt passes after nearest neighbour (default 1, skipped above 100,000 "
                    "strokes unless given)")

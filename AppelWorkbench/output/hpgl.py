@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..engine.drawing import dashed_polylines
 from ..engine.errors import InputError
 from ..engine.optimize import OptimizeSettings, PathStats, optimize, plot_time_s
 from .devices import Device
@@ -21,6 +22,7 @@ class HpglOptions:
     pen_map: tuple = ()                  # ((layer or base name, pen), ...); pen 0 leaves the layer out
     pen_speeds: tuple = ()               # ((pen, cm/s), ...) over the device's pen_speeds
     optimize: OptimizeSettings | None = OptimizeSettings()
+    dashes: bool = True                  # dashed layers (hidden lines) plotted as their dashes, as the SVG shows them
 
 
 @dataclass
@@ -144,7 +146,9 @@ def drawing_to_hpgl(drawing, device: Device, options: HpglOptions = HpglOptions(
     # The pen starts at the plotter's origin; in page mm that is the inverse map of (0, 0).
     start = tuple(np.linalg.solve(M, -off))
     for pen in sorted(groups):
-        polys = [p for L in groups[pen] for p in L.polylines]
+        # Dashes are strokes of their own (the pen lifts between them): the pattern is exactly the SVG's
+        # on any device, where HP-GL's LT line types are sized by each plotter's own P1-P2 diagonal.
+        polys = [p for L in groups[pen] for p in (dashed_polylines(L) if options.dashes else L.polylines)]
         pens[pen] = [L.name for L in groups[pen]]
         if options.optimize is not None:
             from dataclasses import replace
@@ -188,7 +192,7 @@ def hpgl_request(d):
         opt = replace(opt, two_opt_passes=int(d["two_opt"]), two_opt_max_strokes=None)
     options = HpglOptions(paper=d.get("paper"), placement=d.get("place") or "center",
                           rotation=d.get("rotate"), pen_map=parse_pen_map(d.get("pen") or ()),
-                          pen_speeds=tuple(speeds), optimize=opt)
+                          pen_speeds=tuple(speeds), optimize=opt, dashes=not d.get("solid_hidden"))
     device.paper(options.paper)          # an unknown paper fails before any rendering
     return str(d["hpgl"]), device, options
 

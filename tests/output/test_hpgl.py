@@ -108,3 +108,27 @@ def test_long_strokes_split_into_commands_within_the_profile_limit():
     dev = load_device("hp7475a")
     cmds = split_commands(drawing_to_hpgl(d, dev).text)
     assert max(len(c.strip()) for c in cmds) <= dev.max_command_bytes
+
+
+def _drawn(text):
+    st, got = PenState(), []
+    for c in split_commands(text):
+        st, segs = step(st, c)
+        got += segs
+    return got
+
+
+def test_hidden_lines_are_plotted_dashed_as_on_the_page_unless_asked_solid():
+    # small()'s hidden line runs 10,10 -> 90,50 (89.44 mm) with the hidden layer's 1.5 / 1.0 mm pattern.
+    d = small()
+    dev = load_device("hp7475a")
+    only_hidden = HpglOptions(pen_map=parse_pen_map(["*=0", "hidden=1"]))
+    segs = _drawn(drawing_to_hpgl(d, dev, only_hidden).text)
+    L = float(np.hypot(80, 40))
+    n = int(np.ceil(L / 2.5))
+    drawn_mm = sum(np.hypot(s[2] - s[0], s[3] - s[1]) for s in segs) / dev.units_per_mm
+    assert len(segs) == n
+    assert drawn_mm == pytest.approx((n - 1) * 1.5 + min(1.5, L - (n - 1) * 2.5), abs=n / dev.units_per_mm)
+    solid = _drawn(drawing_to_hpgl(d, dev, HpglOptions(pen_map=only_hidden.pen_map, dashes=False)).text)
+    assert len(solid) == 1
+    assert np.hypot(solid[0][2] - solid[0][0], solid[0][3] - solid[0][1]) / dev.units_per_mm == pytest.approx(L, abs=0.05)
