@@ -161,8 +161,11 @@ def drop_duplicates(strokes: Strokes, tol=DEFAULT_TOLERANCE_MM):
     return (strokes if len(kept) == n else strokes.take(kept)), n - len(kept)
 
 
-def join_touching(strokes: Strokes, tol=DEFAULT_TOLERANCE_MM):
-    """Chains of strokes whose ends meet (within tol) become single strokes; returns (strokes, joins)."""
+def join_touching(strokes: Strokes, tol=DEFAULT_TOLERANCE_MM, straight=False):
+    """Chains of strokes whose ends meet (within tol) become single strokes; returns (strokes, joins).
+    Where more than two ends meet they pair in index order, or with straight=True the pair that turns
+    least first (a line runs on through a vertex where a third one leaves it: a dashed rim keeps its
+    pattern past the edges that meet it)."""
     n = len(strokes)
     if n < 2:
         return strokes, 0
@@ -179,6 +182,18 @@ def join_touching(strokes: Strokes, tol=DEFAULT_TOLERANCE_MM):
     bounds = np.r_[0, np.nonzero(np.diff(ns))[0] + 1, len(ids)]
     for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
         grp = ids[a:b].tolist()
+        if straight and len(grp) > 2:
+            # Each end's direction into its stroke; opposite directions (dot -1) continue straight.
+            u = np.array([_inward(strokes, e) for e in grp])
+            dots = u @ u.T
+            pairs = sorted((dots[i, j], i, j) for i in range(len(grp)) for j in range(i + 1, len(grp))
+                           if grp[i] // 2 != grp[j] // 2)
+            taken = set()
+            for _, i, j in pairs:
+                if i not in taken and j not in taken:
+                    taken |= {i, j}
+                    partner[grp[i]], partner[grp[j]] = grp[j], grp[i]
+            continue
         for k in range(0, len(grp) - 1, 2):
             e, f = grp[k], grp[k + 1]
             if e // 2 != f // 2:
@@ -211,6 +226,15 @@ def join_touching(strokes: Strokes, tol=DEFAULT_TOLERANCE_MM):
     rev = np.r_[np.zeros(len(alone), bool), np.asarray(piece_r, bool)]
     new = np.r_[np.ones(len(alone), bool), np.asarray(piece_new, bool)]
     return strokes.assemble(stroke, rev, new), joins
+
+
+def _inward(strokes: Strokes, e):
+    """Unit direction from endpoint e (2 s: stroke s's first point, 2 s + 1: its last) into its stroke."""
+    s = e // 2
+    a, b = strokes.off[s], strokes.off[s + 1]
+    d = strokes.pts[a + 1] - strokes.pts[a] if e % 2 == 0 else strokes.pts[b - 2] - strokes.pts[b - 1]
+    L = float(np.hypot(d[0], d[1]))
+    return d / L if L > 0 else d
 
 
 def order_strokes(strokes: Strokes, start=(0.0, 0.0), two_opt_passes=1, max_block=5000, tol=DEFAULT_TOLERANCE_MM):

@@ -15,6 +15,7 @@ import numpy as np
 from .drawing import LAYER_OUTLINE, LAYER_TONE, Drawing, PageTransform, fit_transform, segments_to_layer
 from .errors import InputError
 from .halftone import SYMBOLS, symbol_polylines
+from .optimize import Strokes, join_touching
 from .scene import Camera, Light, Scene
 from .tone import ToneSettings
 
@@ -217,7 +218,12 @@ def build_drawing(ctx: RenderContext, width_mm, height_mm):
             d.layer(name).polylines.extend(list(polys))
     for name, seg in ctx.lines.items():
         if seg is not None and len(seg):
-            segments_to_layer(d.layer(name), tr.apply_segments(seg))
+            layer = d.layer(name)
+            segments_to_layer(layer, tr.apply_segments(seg))
+            if layer.dash:
+                # Dashed (hidden) lines as chains: the pattern restarts at each polyline, so a hidden
+                # circle of 2 mm segments drawn piece by piece came out (nearly) solid.
+                layer.polylines = join_touching(Strokes.from_polylines(layer.polylines), straight=True)[0].polylines()
     return d
 
 

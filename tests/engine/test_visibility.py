@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from AppelWorkbench.engine import primitives, visibility
-from AppelWorkbench.engine.drawing import LAYER_HIDDEN, LAYER_HIDDEN_DEEP, LAYER_OUTLINE
+from AppelWorkbench.engine.drawing import LAYER_HIDDEN, LAYER_HIDDEN_DEEP, LAYER_OUTLINE, dashed_polylines
 from AppelWorkbench.engine.render import RenderSettings, render
 from AppelWorkbench.engine.scene import Camera, SceneObject
 
@@ -102,7 +102,14 @@ def test_method_lines_renders_visible_and_hidden_layers_with_qi_kept():
     assert len(r.lines[LAYER_OUTLINE]) and len(r.lines[LAYER_HIDDEN]) and len(r.lines[LAYER_HIDDEN_DEEP])
     assert set(r.line_attrs[LAYER_HIDDEN_DEEP]["qi"]) >= {2}
     assert set(r.line_attrs[LAYER_HIDDEN]["qi"]) == {1}
-    assert r.drawing.layer(LAYER_HIDDEN).polylines or True
+    # The drawing's dashed layers hold the same lines, chained: the same length on the page, and no
+    # more polylines than segments.
+    for name in (LAYER_HIDDEN, LAYER_HIDDEN_DEEP):
+        seg = r.lines[name]
+        polys = r.drawing.layers[name].polylines
+        on_page = sum(np.hypot(*np.diff(p, axis=0).T).sum() for p in polys)
+        assert on_page == pytest.approx(r.drawing.meta["scale"] * np.hypot(*(seg[:, 2:] - seg[:, :2]).T).sum())
+        assert 0 < len(polys) <= len(seg)
     off = render(s, cam, [], RenderSettings(method="lines", hidden_lines=False, shadow_outlines=None))
     assert LAYER_HIDDEN not in off.lines or len(off.lines[LAYER_HIDDEN]) == 0
     assert len(r.lines_json()["hidden"]) == len(r.lines[LAYER_HIDDEN]) + len(r.lines[LAYER_HIDDEN_DEEP])
@@ -155,3 +162,29 @@ def test_eye_inside_the_model_is_clipped_not_an_error():
     # Geometry behind the eye is clipped away (engine/nearclip.py, tests/engine/test_nearclip.py).
     p = visibility.hidden_line_pieces(primitives.box(), Camera.perspective((0.5, 0.5, 0.5), (0, 0, -3)))
     assert p["stats"]["near_clipped"] == 1 and np.all(np.isfinite(p["xy"]))
+
+
+def test_a_hidden_rim_is_one_chain_so_its_dashes_run_round_it():
+    # A 48-sided prism seen from above and aside: the far part of its bottom rim is hidden, 20-odd
+    # short segments. Each segment its own polyline, the dash pattern restarted at each (every segment
+    # began with a dash: solid to the eye); chained, it runs on round the rim.
+    n, r, h = 48, 10.0, 5.0
+    ang = 2 * np.pi * np.arange(n) / n
+    ring = np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1)
+    v = np.vstack([np.c_[ring, np.zeros(n)], np.c_[ring, np.full(n, h)]])
+    faces = [[list(range(n))[::-1]], [list(range(n, 2 * n))]]
+    faces += [[[k, (k + 1) % n, n + (k + 1) % n, n + k]] for k in range(n)]
+    s = primitives.combine([(v, faces, SceneObject("Prism"))])
+    r_ = render(s, Camera.orthographic((0.5, 0.0, 1.0)), [], RenderSettings(method="lines", hidden_lines=True,
+                                                                           shadow_outlines=None))
+    seg = r_.lines[LAYER_HIDDEN]
+    layer = r_.drawing.layers[LAYER_HIDDEN]
+    # The hidden side edges, each a line of its own, and the rim's hidden arc as one chain through
+    # the vertices where they meet it.
+    assert len(seg) >= 40
+    longest = max(layer.polylines, key=len)
+    assert len(longest) - 1 >= 20
+    assert len(layer.polylines) <= len(seg) - (len(longest) - 2)
+    on, off = layer.dash
+    length = sum(np.hypot(*np.diff(p, axis=0).T).sum() for p in layer.polylines)
+    assert len(dashed_polylines(layer)) <= length / (on + off) + len(layer.polylines)

@@ -82,3 +82,23 @@ def test_duplicates_are_found_in_either_direction_and_joins_follow_shared_ends()
     assert dropped == 2 and len(out) == 2
     joined, joins = join_touching(out)
     assert joins == 1 and len(joined) == 1 and len(joined.pts) == 4
+
+
+def test_join_touching_straight_pairs_the_ends_that_turn_least():
+    # Three strokes meet at (1, 0): A ends there, B leaves upward, C runs on. In index order A pairs
+    # with B (a turn); straight pairs A with C and leaves B alone.
+    polys = [np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[1.0, 0.0], [1.0, 1.0]]), np.array([[1.0, 0.0], [2.0, 0.0]])]
+    s = Strokes.from_polylines(polys)
+    by_index, _ = join_touching(s)
+    assert sorted(len(p) for p in by_index.polylines()) == [2, 3]
+    corner = [p for p in by_index.polylines() if len(p) == 3][0]
+    assert np.allclose(corner, [[0, 0], [1, 0], [1, 1]]) or np.allclose(corner, [[1, 1], [1, 0], [0, 0]])
+    straight, joins = join_touching(s, straight=True)
+    assert joins == 1
+    got = [p for p in straight.polylines() if len(p) == 3][0]
+    assert np.allclose(got[:, 1], 0) and sorted(got[:, 0]) == [0, 1, 2]
+    # Four lines through one point (a cross): two straight lines, not two corners.
+    cross = [np.array([[0.0, 0.0], [d[0], d[1]]]) for d in ((1, 0), (0, 1), (-1, 0), (0, -1))]
+    two, _ = join_touching(Strokes.from_polylines(cross), straight=True)
+    for p in two.polylines():
+        assert len(p) == 3 and abs(np.cross(p[0] - p[1], p[2] - p[1])) < 1e-12
