@@ -56,6 +56,8 @@ def figure(path):
         scene = load_input(AS1, tessellation=Tessellation(align_walls=align)).scene
         d = render(scene, cam, [], RenderSettings(method="lines", hidden_lines=True)).drawing
         counts["aligned" if align else "kept"] = {k: len(v.polylines) for k, v in d.layers.items()}
+        for layer in d.layers.values():
+            layer.dash = None   # solid, so the figure shows each polyline's course (the page dashes them)
         img = rasterize(d, dpi=600, layers=[k for k in d.layers if k.startswith("hidden")])
         h, w = img.shape[:2]
         cx, cy, half = int(0.296 * w), int(0.417 * h), int(0.05 * w)
