@@ -220,10 +220,10 @@ def build_drawing(ctx: RenderContext, width_mm, height_mm):
         if seg is not None and len(seg):
             layer = d.layer(name)
             segments_to_layer(layer, tr.apply_segments(seg))
-            if layer.dash:
-                # Dashed (hidden) lines as chains: the pattern restarts at each polyline, so a hidden
-                # circle of 2 mm segments drawn piece by piece came out (nearly) solid.
-                layer.polylines = join_touching(Strokes.from_polylines(layer.polylines), straight=True)[0].polylines()
+            # Lines as chains through their vertices, not a polyline per segment: a dash pattern restarts
+            # at each polyline (a hidden circle of 2 mm segments drawn piece by piece read as solid), and
+            # an SVG of connected paths is what an editor (Inkscape, TechDraw) expects.
+            layer.polylines = join_touching(Strokes.from_polylines(layer.polylines), straight=True)[0].polylines()
     return d
 
 

@@ -188,3 +188,18 @@ def test_a_hidden_rim_is_one_chain_so_its_dashes_run_round_it():
     on, off = layer.dash
     length = sum(np.hypot(*np.diff(p, axis=0).T).sum() for p in layer.polylines)
     assert len(dashed_polylines(layer)) <= length / (on + off) + len(layer.polylines)
+
+
+def test_visible_lines_come_as_connected_paths():
+    # The unit cube from (1,1,1): 9 visible edges, a closed silhouette of 6 and 3 meeting at the front
+    # corner. A polyline per segment gave 9 paths in the SVG; chained, at most 3, the same length.
+    r = render(primitives.box(), Camera.orthographic((1, 1, 1)), [], RenderSettings(method="lines", shadow_outlines=None))
+    seg = r.lines[LAYER_OUTLINE]
+    polys = r.drawing.layers[LAYER_OUTLINE].polylines
+    assert len(seg) == 9
+    assert len(polys) <= 3
+    on_page = sum(np.hypot(*np.diff(p, axis=0).T).sum() for p in polys)
+    assert on_page == pytest.approx(r.drawing.meta["scale"] * np.hypot(*(seg[:, 2:] - seg[:, :2]).T).sum())
+    from AppelWorkbench.output.svg import drawing_to_svg
+    group = drawing_to_svg(r.drawing).split('<g id="outline"')[1].split("</g>")[0]
+    assert group.count("M") == len(polys)

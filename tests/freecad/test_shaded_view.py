@@ -225,7 +225,7 @@ def test_step_assembly_as1_gets_a_shaded_view(doc):
                                    Tones=[0.6 + 0.4 * (i % 2) for i in range(len(objs))])
     assert sv.Status == "ok", sv.Status
     assert techdraw.drawing_fits(features.page_of(sv), sv.Proxy.result.drawing)
-    assert len(sv.Proxy.result.drawing.layer("outline").polylines) > 50
+    assert sum(len(p) - 1 for p in sv.Proxy.result.drawing.layer("outline").polylines) > 50   # segments (lines come chained)
 
 
 @pytest.mark.skipif(not SHADING, reason="no shading method in engine.render.METHODS yet (points / cutting-planes)")
