@@ -22,16 +22,37 @@ def load_freecad(mods=()):
     mods: names of FreeCAD's Python Mod folders to put on sys.path too (e.g. "OpenSCAD"), which
     plain Python does not see (the home path resolves to the lib folder, which has no Mod).
     """
-    if "FreeCAD" not in sys.modules:
+    as_library = "FreeCAD" not in sys.modules
+    if as_library:
         _add_path(FREECAD_LIB)
     try:
         import FreeCAD
     except ImportError:
         raise InputError(f"FreeCAD 0.20 is not installed (no {FREECAD_LIB}/FreeCAD.so); "
                          f"install it with: {APT_HINT}") from None
+    if as_library:
+        _qt_core_application()
     for m in mods:
         _add_path(os.path.join(FREECAD_MOD, m))
     if mods:
         _add_path(FREECAD_MOD)
         _add_path(FREECAD_EXT)
     return FreeCAD
+
+
+_QT_APP = None
+
+
+def _qt_core_application():
+    """TechDraw asks Qt for the application's path when it loads or recomputes a page template, and Qt
+    prints "QCoreApplication::applicationFilePath: Please instantiate the QApplication object first"
+    each time there is none (seven lines in `make demo`). A plain Python process that imports FreeCAD
+    as a library gets one QCoreApplication (no GUI, no event loop), kept for the process. Inside
+    FreeCAD or freecadcmd (which may start the GUI's QApplication later) this is never called."""
+    global _QT_APP
+    try:
+        from PySide2 import QtCore
+    except ImportError:
+        return
+    if QtCore.QCoreApplication.instance() is None:
+        _QT_APP = QtCore.QCoreApplication(["appel"])

@@ -57,6 +57,8 @@ def test_demo_writes_document_svg_png_and_says_so(tmp_path):
         assert (out / name).stat().st_size > 0
         assert str(out / name) in r.stdout
     assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []
+    # No noise from Qt: TechDraw's template asked for a QCoreApplication seven times (freecad_env.py).
+    assert "QCoreApplication" not in r.stderr, r.stderr
     doc = FreeCAD.openDocument(str(out / "demo.FCStd"))
     try:
         assert {"Console", "Floor"} <= {o.Name for o in doc.Objects}
