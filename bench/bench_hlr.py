@@ -35,13 +35,19 @@ RESULTS = os.path.join(ROOT, "bench", "results", "hlr.json")
 VIEWS = [((1, 1, 1), (0, 0, 1)), ((1, -1, 0.5), (0, 0, 1)), ((0, 0, 1), (0, 1, 0)), ((-1, -2, 0.7), (0, 0, 1))]
 
 
-def view_aligned(FreeCAD, shape, camera, lin):
+def view_aligned(FreeCAD, shape, camera, lin, apart=False):
     """A copy of the shape turned so the camera's frame is the world frame (Part.HLRBRep.PolyAlgo's
     setProjector fails for any argument in FreeCAD 0.20.2, so it keeps its default projector along z),
-    meshed at the deflection. Returns (shape, tessellation seconds)."""
+    meshed at the deflection. Returns (shape, tessellation seconds).
+
+    apart: the assembly rebuilt as a compound of a copy of each solid. PolyAlgo throws "Unknown C++
+    exception" on as1_pe_203 as read (its STEP instances share sub-shapes under other locations) and
+    runs on the same solids copied apart (each solid alone runs too): the same geometry."""
+    import Part
+
     o, x, y, z = camera.frame()
     m = FreeCAD.Matrix(*x, 0, *y, 0, *z, 0, 0, 0, 0, 1)
-    turned = shape.copy()
+    turned = Part.makeCompound([s.copy() for s in shape.Solids]) if apart else shape.copy()
     turned.transformShape(m)
     t0 = time.perf_counter()
     turned.tessellate(lin)
@@ -101,11 +107,17 @@ def bench_models(names, repeats, align_walls=True):
             t_exact_first, t_exact, _ = first_and_median_time(lambda: TechDraw.projectEx(shape, FreeCAD.Vector(*view)),
                                                               repeats)
             turned, t_tess = view_aligned(FreeCAD, shape, cam, lin)
+            poly_input = "as read"
             try:
                 t_poly, vis = median_time(lambda: occt_poly(Part, turned), repeats)
-                poly_len = float(sum(e.Length for e in vis.Edges))
-            except Exception as e:  # PolyAlgo throws "Unknown C++ exception" on some meshes
-                t_poly, poly_len = float("nan"), f"failed: {e}"
+            except Exception:  # PolyAlgo throws "Unknown C++ exception" on as1_pe_203 as read
+                poly_input = "solids copied apart"
+                turned, t_tess = view_aligned(FreeCAD, shape, cam, lin, apart=True)
+                try:
+                    t_poly, vis = median_time(lambda: occt_poly(Part, turned), repeats)
+                except Exception as e:
+                    t_poly, vis, poly_input = float("nan"), None, f"failed both ways: {e}"
+            poly_len = float(sum(e.Length for e in vis.Edges)) if vis is not None else float("nan")
             w = scene.walls
             row = {"model": name, "view": list(view), "triangles": int(len(scene.triangles)),
                    "walls": {"aligned": w.aligned, "inserted": w.inserted, "moved": w.moved, "snapped": w.snapped,
@@ -127,7 +139,8 @@ def bench_models(names, repeats, align_walls=True):
                    "occt_exact_projectEx_s": t_exact, "occt_polyalgo_s": t_poly,
                    "ours_over_exact": t_ours / t_exact, "ours_over_polyalgo": t_ours / t_poly,
                    "tessellation_ours_extract_s": t_extract, "tessellation_occt_tessellate_s": t_tess,
-                   "occt_polyalgo_visible_length": poly_len, "loadavg_1min": os.getloadavg()[0]}
+                   "occt_polyalgo_visible_length": poly_len, "occt_polyalgo_input": poly_input,
+                   "loadavg_1min": os.getloadavg()[0]}
             rows.append(row)
             print(f"{name:34s} {str(view):18s} tris {row['triangles']:6d} ours {t_ours:7.4f}s (no recheck {t_nocheck:.4f}s, "
                   f"check all {t_all:.4f}s) exact {t_exact:7.3f}s poly {t_poly:7.3f}s  ours/exact {row['ours_over_exact']:.4f} "
