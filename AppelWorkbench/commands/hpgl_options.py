@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-KEYS = ("hpgl", "device", "paper", "pen", "rotate", "place", "pen_speed", "two_opt", "solid_hidden")
+KEYS = ("hpgl", "device", "paper", "pen", "rotate", "place", "pen_speed", "two_opt", "solid_hidden", "two_stroke_plus")
 
 
 def add_hpgl_arguments(p):
@@ -19,5 +19,8 @@ def add_hpgl_arguments(p):
                    "its corner on the plotter's origin")
     g.add_argument("--solid-hidden", action="store_true", default=None,
                    help="plot hidden lines solid (default: dashed as on the page; e.g. with their own --pen)")
+    g.add_argument("--two-stroke-plus", action="store_true", default=None,
+                   help="draw each plus sign as two strokes, a pen lift per arm (default: one stroke that goes "
+                        "out and back along the vertical arm: half the lifts)")
     g.add_argument("--two-opt", type=int, metavar="PASSES", help="2-opt/Or-opt passes after nearest neighbour (default 1, skipped above 100,000 "
                    "strokes unless given)")

@@ -89,3 +89,36 @@ def symbol_polylines(xy, size, symbol=SYMBOL_PLUS, clip_x=None):
                        np.stack([lo, y + r], 1), np.stack([lo, y - r], 1)], 1)
         return sq[ok]
     raise ValueError(f"unknown symbol {symbol!r}")
+
+
+def plus_signs_in_one_stroke(polylines):
+    """Tone strokes for a pen plotter: each plus sign (a horizontal two-point stroke followed by a vertical
+    one crossing it, as symbol_polylines lists them) as one stroke that draws the vertical arm out and
+    back from the crossing: left end, crossing, top, bottom, crossing, right end. One pen lift a sign
+    instead of two (a lift, ~0.06 s, is most of a halftone's plot time) for 2 r more pen-down travel,
+    the same ink. Other strokes (squares, a sign clipped to one arm, outlines) pass unchanged; the order
+    is kept."""
+    P = list(polylines)
+    n = len(P)
+    if n < 2:
+        return P
+    two = np.fromiter((len(p) == 2 for p in P), bool, n)
+    A = np.full((n, 2, 2), np.nan)
+    if two.any():
+        A[two] = np.stack([np.asarray(P[i], float) for i in np.nonzero(two)[0]])
+    h, v = A[:-1], A[1:]
+    cond = (two[:-1] & two[1:] & (h[:, 0, 1] == h[:, 1, 1]) & (v[:, 0, 0] == v[:, 1, 0])
+            & (np.minimum(h[:, 0, 0], h[:, 1, 0]) <= v[:, 0, 0]) & (v[:, 0, 0] <= np.maximum(h[:, 0, 0], h[:, 1, 0]))
+            & (np.minimum(v[:, 0, 1], v[:, 1, 1]) <= h[:, 0, 1]) & (h[:, 0, 1] <= np.maximum(v[:, 0, 1], v[:, 1, 1])))
+    out, i = [], 0
+    while i < n:
+        if i < n - 1 and cond[i]:
+            (l, r), (a, b) = A[i], A[i + 1]
+            c = (a[0], l[1])
+            top, bot = (a, b) if a[1] >= b[1] else (b, a)
+            out.append(np.array([l, c, top, bot, c, r]))
+            i += 2
+        else:
+            out.append(P[i])
+            i += 1
+    return out

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..engine.drawing import dashed_polylines
 from ..engine.errors import InputError
+from ..engine.halftone import plus_signs_in_one_stroke
 from ..engine.optimize import OptimizeSettings, PathStats, optimize, plot_time_s
 from .devices import Device
 
@@ -23,6 +24,7 @@ class HpglOptions:
     pen_speeds: tuple = ()               # ((pen, cm/s), ...) over the device's pen_speeds
     optimize: OptimizeSettings | None = OptimizeSettings()
     dashes: bool = True                  # dashed layers (hidden lines) plotted as their dashes, as the SVG shows them
+    one_stroke_plus: bool = True         # each plus sign of a tone layer in one stroke (one pen lift, not two)
 
 
 @dataclass
@@ -104,6 +106,15 @@ def _pen_commands(polylines, M, off, max_bytes):
     return cmds
 
 
+def plotted_strokes(layer, options):
+    """A layer's strokes as the pen draws them: dashed layers as their dashes, plus signs in one stroke."""
+    if layer.dash and options.dashes:
+        return dashed_polylines(layer)
+    if options.one_stroke_plus and layer.name.split(".")[0] == "tone":
+        return plus_signs_in_one_stroke(layer.polylines)
+    return layer.polylines
+
+
 def drawing_to_hpgl(drawing, device: Device, options: HpglOptions = HpglOptions()) -> HpglResult:
     """HPGL for a Drawing: IN, then per pen SP (and VS), optimized PU/PD strokes, then PU and SP0."""
     M, off, paper, size = plotter_from_page(drawing, device, options)
@@ -148,7 +159,7 @@ def drawing_to_hpgl(drawing, device: Device, options: HpglOptions = HpglOptions(
     for pen in sorted(groups):
         # Dashes are strokes of their own (the pen lifts between them): the pattern is exactly the SVG's
         # on any device, where HP-GL's LT line types are sized by each plotter's own P1-P2 diagonal.
-        polys = [p for L in groups[pen] for p in (dashed_polylines(L) if options.dashes else L.polylines)]
+        polys = [p for L in groups[pen] for p in plotted_strokes(L, options)]
         pens[pen] = [L.name for L in groups[pen]]
         if options.optimize is not None:
             from dataclasses import replace
@@ -192,7 +203,8 @@ def hpgl_request(d):
         opt = replace(opt, two_opt_passes=int(d["two_opt"]), two_opt_max_strokes=None)
     options = HpglOptions(paper=d.get("paper"), placement=d.get("place") or "center",
                           rotation=d.get("rotate"), pen_map=parse_pen_map(d.get("pen") or ()),
-                          pen_speeds=tuple(speeds), optimize=opt, dashes=not d.get("solid_hidden"))
+                          pen_speeds=tuple(speeds), optimize=opt, dashes=not d.get("solid_hidden"),
+                          one_stroke_plus=not d.get("two_stroke_plus"))
     device.paper(options.paper)          # an unknown paper fails before any rendering
     return str(d["hpgl"]), device, options
 

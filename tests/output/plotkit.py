@@ -6,11 +6,11 @@ import sys
 
 import numpy as np
 
-from AppelWorkbench.engine.drawing import Drawing, LAYER_OUTLINE, LAYER_TONE, dashed_polylines
+from AppelWorkbench.engine.drawing import Drawing, LAYER_OUTLINE, LAYER_TONE
 from AppelWorkbench.engine.halftone import roster, symbol_strokes
 from AppelWorkbench.output.devices import load_device
 from AppelWorkbench.output.emulator import PlotterEmulator
-from AppelWorkbench.output.hpgl import HpglOptions, drawing_to_hpgl, plotter_from_page
+from AppelWorkbench.output.hpgl import HpglOptions, drawing_to_hpgl, plotted_strokes, plotter_from_page
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 APPEL = [sys.executable, os.path.join(ROOT, "bin", "appel")]
@@ -57,7 +57,7 @@ def drawing_segments_units(drawing, device, options=HpglOptions()):
     M, off, _, _ = plotter_from_page(drawing, device, options)
     out = []
     for layer in drawing.layers.values():
-        for p in (dashed_polylines(layer) if options.dashes else layer.polylines):
+        for p in plotted_strokes(layer, options):
             q = np.asarray(p, float) @ M.T + off
             out += [tuple(np.r_[a, b]) for a, b in zip(q[:-1], q[1:])]
     return out

@@ -132,3 +132,62 @@ def test_hidden_lines_are_plotted_dashed_as_on_the_page_unless_asked_solid():
     solid = _drawn(drawing_to_hpgl(d, dev, HpglOptions(pen_map=only_hidden.pen_map, dashes=False)).text)
     assert len(solid) == 1
     assert np.hypot(solid[0][2] - solid[0][0], solid[0][3] - solid[0][1]) / dev.units_per_mm == pytest.approx(L, abs=0.05)
+
+
+def _on_segments(pts, segs, tol=1e-9):
+    """Each point's distance to the nearest of the segments (M, 4)."""
+    a, b = segs[:, :2], segs[:, 2:]
+    d = b - a
+    L2 = np.maximum((d * d).sum(1), 1e-300)
+    t = np.clip(((pts[:, None, :] - a) * d).sum(2) / L2, 0, 1)
+    q = a + t[..., None] * d
+    return np.sqrt(((pts[:, None, :] - q) ** 2).sum(2)).min(1)
+
+
+def _segments(polys):
+    return np.array([np.r_[p[k], p[k + 1]] for p in polys for k in range(len(p) - 1)])
+
+
+def _samples(polys, step=0.02):
+    out = []
+    for p in polys:
+        for a, b in zip(p[:-1], p[1:]):
+            m = max(1, int(np.ceil(np.hypot(*(b - a)) / step)))
+            out.append(a + np.linspace(0, 1, m + 1)[:, None] * (b - a))
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("clipped", [False, True])
+def test_plus_signs_in_one_stroke_draw_the_same_ink_with_one_lift_each(clipped):
+    from AppelWorkbench.engine.halftone import plus_signs_in_one_stroke, roster, symbol_polylines
+
+    rng = np.random.default_rng(11)
+    xy, _ = roster((0, 0), (30, 20), 2.0)
+    size = rng.uniform(0.0, 1.8, len(xy))
+    clip = np.c_[xy[:, 0] - rng.uniform(0, 1.2, len(xy)), xy[:, 0] + rng.uniform(-0.5, 1.2, len(xy))] if clipped else None
+    arms = list(symbol_polylines(xy, size, clip_x=clip))
+    one = plus_signs_in_one_stroke(arms)
+    # The same ink: every point of either lies on the other.
+    assert _on_segments(_samples(arms), _segments(one)).max() < 1e-9
+    assert _on_segments(_samples(one), _segments(arms)).max() < 1e-9
+    # One stroke per sign that has both arms; a sign clipped to one arm stays one stroke.
+    full = int(sum(1 for p, q in zip(arms[:-1], arms[1:]) if p[0, 1] == p[1, 1] and q[0, 0] == q[1, 0]
+                   and min(p[:, 0]) <= q[0, 0] <= max(p[:, 0])))
+    assert len(one) == len(arms) - full and full > 0
+    # The price: the vertical arm drawn twice (2 r more pen-down travel a sign).
+    length = lambda ps: sum(np.hypot(*np.diff(p, axis=0).T).sum() for p in ps)
+    vert = sum(np.hypot(*(q[1] - q[0])) for p, q in zip(arms[:-1], arms[1:]) if len(q) == 2 and q[0, 0] == q[1, 0]
+               and p[0, 1] == p[1, 1] and min(p[:, 0]) <= q[0, 0] <= max(p[:, 0]))
+    assert length(one) == pytest.approx(length(arms) + vert)
+
+
+def test_a_halftone_plots_with_half_the_pen_lifts_unless_asked_otherwise():
+    from plotkit import wireframe_and_halftone
+
+    d = wireframe_and_halftone()
+    dev = load_device("hp7475a")
+    tone_only = parse_pen_map(["*=0", "tone=1"])
+    one = drawing_to_hpgl(d, dev, HpglOptions(pen_map=tone_only))
+    two = drawing_to_hpgl(d, dev, HpglOptions(pen_map=tone_only, one_stroke_plus=False))
+    assert two.after.pen_lifts > 1.9 * one.after.pen_lifts
+    assert one.plot_time_s < 0.7 * two.plot_time_s
