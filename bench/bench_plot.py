@@ -28,7 +28,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-from AppelWorkbench.engine.halftone import roster, symbol_strokes  # noqa: E402
+from AppelWorkbench.engine.halftone import plus_signs_in_one_stroke, roster, symbol_strokes  # noqa: E402
 from AppelWorkbench.engine.optimize import OptimizeSettings, Strokes, optimize, path_stats  # noqa: E402
 
 BENCH_PY = os.path.join(ROOT, ".venv-bench", "bin", "python")
@@ -85,7 +85,7 @@ def ours(polys, settings):
         cpu.append(time.process_time() - c0)
     after = path_stats(Strokes.from_polylines(res.polylines), from_start=False)
     return {"seconds": statistics.median(times), "cpu_seconds": statistics.median(cpu), "pen_up": after.pen_up_mm,
-            "strokes": after.strokes,
+            "strokes": after.strokes, "pen_lifts": after.pen_lifts, "pen_down": after.pen_down_mm,
             "stages_s": {k: round(v, 4) for k, v in res.seconds.items()}}
 
 
@@ -130,7 +130,9 @@ def main():
         row = {"name": name, "source": how, "strokes": len(polys), "pen_up_before": before.pen_up_mm,
                "ours_greedy": ours(polys, OptimizeSettings(two_opt_passes=0)),
                "ours_default": ours(polys, OptimizeSettings()),
-               "ours_2opt": ours(polys, OptimizeSettings(two_opt_max_strokes=None))}
+               "ours_2opt": ours(polys, OptimizeSettings(two_opt_max_strokes=None)),
+               # What the HPGL export plots by default: each plus sign in one stroke (output/hpgl.py).
+               "ours_one_stroke_plus": ours(plus_signs_in_one_stroke(polys), OptimizeSettings())}
         vp = vpype_runs(polys, merge=len(polys) <= 50_000, two_opt=len(polys) <= 5_000)
         row["vpype_version"] = vp["vpype"]
         for r in vp["runs"]:
@@ -138,6 +140,16 @@ def main():
         ls = row["vpype linesort"]
         row["ratio_pen_up_ours_default_vs_linesort"] = row["ours_default"]["pen_up"] / ls["pen_up"]
         row["cpu_speedup_ours_default_vs_linesort"] = ls["cpu_seconds"] / row["ours_default"]["cpu_seconds"]
+        # Plot time on the HP 7475A profile's speeds (38.1 cm/s down and up, 0.06 s a lift): vpype's
+        # linesort keeps a stroke per arm, so a lift per arm.
+        dev = {"down": 381.0, "up": 381.0, "lift": 0.06}
+        t = lambda lifts, down, up: down / dev["down"] + up / dev["up"] + lifts * dev["lift"]
+        down0 = float(sum(np.hypot(*np.diff(np.asarray(q, float), axis=0).T).sum() for q in polys))
+        row["plot_time_s_hp7475a"] = {
+            "vpype linesort": t(ls["strokes"], down0, ls["pen_up"]),
+            "ours_default": t(row["ours_default"]["pen_lifts"], row["ours_default"]["pen_down"], row["ours_default"]["pen_up"]),
+            "ours_one_stroke_plus": t(row["ours_one_stroke_plus"]["pen_lifts"], row["ours_one_stroke_plus"]["pen_down"],
+                                      row["ours_one_stroke_plus"]["pen_up"])}
         out["drawings"].append(row)
         print(f"{name}: {len(polys)} strokes, pen-up {before.pen_up_mm:.0f} -> ours default {row['ours_default']['pen_up']:.0f} "
               f"({row['ours_default']['cpu_seconds']:.2f} s CPU), with 2-opt {row['ours_2opt']['pen_up']:.0f} "
@@ -145,7 +157,10 @@ def main():
               f"{row['ours_greedy']['cpu_seconds']:.2f} s) vs vpype linesort {ls['pen_up']:.0f} "
               f"({ls['cpu_seconds']:.2f} s CPU)"
               + "".join(f"; {k} {v['pen_up']:.0f} ({v['cpu_seconds']:.2f} s CPU)" for k, v in row.items()
-                        if k.startswith("vpype ") and k != "vpype linesort" and isinstance(v, dict)))
+                        if k.startswith("vpype ") and k != "vpype linesort" and isinstance(v, dict))
+              + f"; one-stroke plus: {row['ours_one_stroke_plus']['pen_lifts']} lifts (default "
+              f"{row['ours_default']['pen_lifts']}, vpype {ls['strokes']}), plot time on the HP 7475A "
+              + ", ".join(f"{k} {v / 60:.1f} min" for k, v in row["plot_time_s_hp7475a"].items()))
     os.makedirs(os.path.dirname(RESULTS), exist_ok=True)
     from AppelWorkbench.output.atomic import atomic_write
     atomic_write(RESULTS, json.dumps(out, indent=1) + "\n")
