@@ -244,20 +244,17 @@ def run_job(job: Job, loaded=None) -> JobResult:
 def hpgl_summary(res, device):
     """One line of pen-path statistics for the user (before -> after optimization, estimated plot time, and
     the time the serial line needs for the file: at 9600 baud it can be the slower of the two)."""
+    from ..output.plotter import line_seconds   # the sender's own pacing formula (only when HPGL is asked for)
+
     b, a = res.before, res.after
     mech = res.plot_time_s
     nbytes = len(res.text.encode("ascii", "replace"))
-    send = serial_seconds(nbytes, device.baud)
+    send = line_seconds(nbytes, device.baud)
     slower = ", the slower: the plot can not go faster" if send > mech else ""
     return (f"HPGL for {device.name}: {a.strokes} strokes ({b.strokes} before, {a.duplicates_dropped} duplicates "
             f"dropped, {a.joins} joins), pen-up travel {b.pen_up_mm / 1000:.2f} m -> {a.pen_up_mm / 1000:.2f} m, "
             f"{a.pen_lifts} pen lifts, estimated plot time {_min_s(mech)} (sending {nbytes / 1000:.0f} kB at "
             f"{device.baud} baud: {_min_s(send)}{slower})")
-
-
-def serial_seconds(nbytes, baud):
-    """Seconds to send nbytes over a serial line at baud (8N1: ten bits a byte)."""
-    return 10.0 * nbytes / float(baud)
 
 
 def _min_s(seconds):

@@ -28,6 +28,11 @@ from .hpgl_interp import PenState, mnemonic, numbers, split_commands, step
 ESC_B, ESC_L, ESC_K = b"\x1b.B", b"\x1b.L", b"\x1b.K"
 
 
+def line_seconds(nbytes, baud):
+    """Seconds a serial line needs for nbytes at baud (8N1: ten bits a byte)."""
+    return 10.0 * nbytes / float(baud)
+
+
 class PlotterError(InputError):
     """The line or the plotter failed (missing or busy port, no answer, lost line); the journal is kept."""
 
@@ -185,7 +190,7 @@ class Sender:
                     part = data[i:i + 16]
                     now = time.monotonic()
                     # (5 ms of credit so an oversleep does not slow the average below the baud rate)
-                    self.line_free_at = max(self.line_free_at, now - 0.005) + len(part) * 10.0 / self.s.baud
+                    self.line_free_at = max(self.line_free_at, now - 0.005) + line_seconds(len(part), self.s.baud)
                     if self.line_free_at - now > 0.002:
                         time.sleep(self.line_free_at - now)
                     self.ser.write(part)

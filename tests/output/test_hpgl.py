@@ -196,14 +196,15 @@ def test_a_halftone_plots_with_half_the_pen_lifts_unless_asked_otherwise():
 def test_the_summary_gives_the_serial_line_time_and_says_when_it_is_the_slower():
     import dataclasses
 
-    from AppelWorkbench.app.job import hpgl_summary, serial_seconds
+    from AppelWorkbench.app.job import hpgl_summary
+    from AppelWorkbench.output.plotter import line_seconds
 
     dev = load_device("hp7475a")
     res = drawing_to_hpgl(small(), dev)
     nbytes = len(res.text.encode())
-    assert serial_seconds(nbytes, 9600) == pytest.approx(nbytes * 10 / 9600)
+    assert line_seconds(nbytes, 9600) == pytest.approx(nbytes * 10 / 9600)
     fast = hpgl_summary(res, dev)
     assert f"at {dev.baud} baud" in fast and "the slower" not in fast
     slow_dev = dataclasses.replace(dev, baud=50)    # ten bytes a second: the file outlasts the mechanism
-    assert serial_seconds(nbytes, 50) > res.plot_time_s
+    assert line_seconds(nbytes, 50) > res.plot_time_s
     assert "the slower" in hpgl_summary(res, slow_dev)
