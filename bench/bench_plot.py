@@ -29,7 +29,9 @@ if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
 from AppelWorkbench.engine.halftone import plus_signs_in_one_stroke, roster, symbol_strokes  # noqa: E402
-from AppelWorkbench.engine.optimize import OptimizeSettings, Strokes, optimize, path_stats  # noqa: E402
+from AppelWorkbench.engine.optimize import (OptimizeSettings, PathStats, Strokes, optimize, path_stats,  # noqa: E402
+                                            plot_time_s)
+from AppelWorkbench.output.devices import load_device  # noqa: E402
 
 BENCH_PY = os.path.join(ROOT, ".venv-bench", "bin", "python")
 RESULTS = os.path.join(ROOT, "bench", "results", "plot.json")
@@ -140,16 +142,14 @@ def main():
         ls = row["vpype linesort"]
         row["ratio_pen_up_ours_default_vs_linesort"] = row["ours_default"]["pen_up"] / ls["pen_up"]
         row["cpu_speedup_ours_default_vs_linesort"] = ls["cpu_seconds"] / row["ours_default"]["cpu_seconds"]
-        # Plot time on the HP 7475A profile's speeds (38.1 cm/s down and up, 0.06 s a lift): vpype's
-        # linesort keeps a stroke per arm, so a lift per arm.
-        dev = {"down": 381.0, "up": 381.0, "lift": 0.06}
-        t = lambda lifts, down, up: down / dev["down"] + up / dev["up"] + lifts * dev["lift"]
-        down0 = float(sum(np.hypot(*np.diff(np.asarray(q, float), axis=0).T).sum() for q in polys))
-        row["plot_time_s_hp7475a"] = {
-            "vpype linesort": t(ls["strokes"], down0, ls["pen_up"]),
-            "ours_default": t(row["ours_default"]["pen_lifts"], row["ours_default"]["pen_down"], row["ours_default"]["pen_up"]),
-            "ours_one_stroke_plus": t(row["ours_one_stroke_plus"]["pen_lifts"], row["ours_one_stroke_plus"]["pen_down"],
-                                      row["ours_one_stroke_plus"]["pen_up"])}
+        # Plot time on the HP 7475A profile's speeds, as the HPGL export estimates it: vpype's linesort
+        # keeps a stroke per arm (a lift per arm) and the drawing's pen-down length.
+        dev = load_device("hp7475a")
+        t = lambda lifts, down, up: plot_time_s(PathStats(pen_lifts=lifts, pen_down_mm=down, pen_up_mm=up),
+                                                10.0 * dev.pen_down_cm_s, 10.0 * dev.pen_up_cm_s, dev.pen_lift_s)
+        row["plot_time_s_hp7475a"] = {"vpype linesort": t(ls["strokes"], before.pen_down_mm, ls["pen_up"])}
+        for k in ("ours_default", "ours_one_stroke_plus"):
+            row["plot_time_s_hp7475a"][k] = t(row[k]["pen_lifts"], row[k]["pen_down"], row[k]["pen_up"])
         out["drawings"].append(row)
         print(f"{name}: {len(polys)} strokes, pen-up {before.pen_up_mm:.0f} -> ours default {row['ours_default']['pen_up']:.0f} "
               f"({row['ours_default']['cpu_seconds']:.2f} s CPU), with 2-opt {row['ours_2opt']['pen_up']:.0f} "

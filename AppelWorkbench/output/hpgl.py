@@ -107,7 +107,9 @@ def _pen_commands(polylines, M, off, max_bytes):
 
 
 def plotted_strokes(layer, options):
-    """A layer's strokes as the pen draws them: dashed layers as their dashes, plus signs in one stroke."""
+    """A layer's strokes as the pen draws them: dashed layers as their dashes, plus signs in one stroke.
+    Dashes are strokes of their own (the pen lifts between them), so the pattern is exactly the SVG's on
+    any device, where HP-GL's LT line types are sized by each plotter's own P1-P2 diagonal."""
     if layer.dash and options.dashes:
         return dashed_polylines(layer)
     if options.one_stroke_plus and layer.name.split(".")[0] == "tone":
@@ -157,8 +159,6 @@ def drawing_to_hpgl(drawing, device: Device, options: HpglOptions = HpglOptions(
     # The pen starts at the plotter's origin; in page mm that is the inverse map of (0, 0).
     start = tuple(np.linalg.solve(M, -off))
     for pen in sorted(groups):
-        # Dashes are strokes of their own (the pen lifts between them): the pattern is exactly the SVG's
-        # on any device, where HP-GL's LT line types are sized by each plotter's own P1-P2 diagonal.
         polys = [p for L in groups[pen] for p in plotted_strokes(L, options)]
         pens[pen] = [L.name for L in groups[pen]]
         if options.optimize is not None:
