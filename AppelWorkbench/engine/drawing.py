@@ -107,9 +107,9 @@ def dash_polyline(poly, on, off):
     pattern starting afresh at the polyline's first point (as SVG's stroke-dasharray does on each
     subpath) and running on across its corners. A dash may turn a corner (it keeps that vertex)."""
     p = np.asarray(poly, float)
-    if len(p) < 2 or not (on > 0 and off >= 0):
-        return [p] if len(p) >= 2 else []
-    if off == 0:
+    if len(p) < 2:
+        return []
+    if not (on > 0 and off > 0):
         return [p]
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*(p[1:] - p[:-1]).T))])
     total = s[-1]
