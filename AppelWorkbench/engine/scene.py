@@ -33,6 +33,13 @@ def _vec3(v, what):
     return a
 
 
+def _cross(a, b):
+    """a x b of two 3-vectors (numpy's cross costs ~40 us a call on 3-vectors; this ~2 us)."""
+    a0, a1, a2 = (float(c) for c in a)
+    b0, b1, b2 = (float(c) for c in b)
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _unit(v, what):
     a = _vec3(v, what)
     n = float(np.linalg.norm(a))
@@ -100,15 +107,24 @@ class Camera:
     target: tuple = (0.0, 0.0, 0.0)
     distance: float | None = None
 
+    _frame: tuple = field(init=False, repr=False, compare=False, default=None)
+
     def __post_init__(self):
         z = _unit(self.view_dir, "view direction")
         up = _unit(self.up, "up vector")
-        x = np.cross(up, z)
-        if np.linalg.norm(x) < 1e-9:
+        x = _cross(up, z)
+        n = float(np.linalg.norm(x))
+        if n < 1e-9:
             raise InputError("the up vector is parallel to the view direction; choose an --up that is not along the view")
         object.__setattr__(self, "view_dir", tuple(z))
         object.__setattr__(self, "up", tuple(up))
         object.__setattr__(self, "target", tuple(_vec3(self.target, "camera target")))
+        # The frame once (every projection and core call reads it): read-only arrays, shared.
+        x = x / n
+        frame = (np.asarray(self.target, dtype=float), x, _cross(z, x), np.asarray(self.view_dir, dtype=float))
+        for a in frame:
+            a.flags.writeable = False
+        object.__setattr__(self, "_frame", frame)
         if self.distance is not None:
             d = float(self.distance)
             if not (np.isfinite(d) and d > 0):
@@ -139,12 +155,8 @@ class Camera:
         return np.asarray(self.target) + np.asarray(self.view_dir) * self.distance
 
     def frame(self):
-        """(origin, x, y, z) of the picture frame as numpy arrays."""
-        z = np.asarray(self.view_dir)
-        x = np.cross(np.asarray(self.up), z)
-        x /= np.linalg.norm(x)
-        y = np.cross(z, x)
-        return np.asarray(self.target), x, y, z
+        """(origin, x, y, z) of the picture frame as read-only numpy arrays."""
+        return self._frame
 
     def frame_json(self):
         o, x, y, z = self.frame()

@@ -49,12 +49,11 @@ def frame_arrays(camera: Camera):
 
 def line_modes(scene: Scene, tangent=False):
     """Mode per scene edge: sharp and boundary edges always; smooth (and tangent unless asked) as contours."""
-    cls = scene.edge_class
-    mode = np.full(len(cls), MODE_CONTOUR, dtype=np.uint8)
-    mode[(cls == EDGE_SHARP) | (cls == EDGE_BOUNDARY)] = MODE_ALWAYS
+    table = np.full(max(EDGE_SHARP, EDGE_SMOOTH, EDGE_BOUNDARY, EDGE_TANGENT) + 1, MODE_CONTOUR, dtype=np.uint8)
+    table[[EDGE_SHARP, EDGE_BOUNDARY]] = MODE_ALWAYS
     if tangent:
-        mode[cls == EDGE_TANGENT] = MODE_ALWAYS
-    return mode
+        table[EDGE_TANGENT] = MODE_ALWAYS
+    return table[np.asarray(scene.edge_class, dtype=np.intp)]
 
 
 def smooth_contour_edges(scene: Scene, camera: Camera, tangent=False):
