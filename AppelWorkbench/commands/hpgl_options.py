@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-KEYS = ("hpgl", "device", "paper", "pen", "rotate", "place", "pen_speed", "two_opt", "solid_hidden", "two_stroke_plus")
+KEYS = ("hpgl", "device", "paper", "pen", "rotate", "place", "pen_speed", "two_opt", "solid_hidden", "two_stroke_plus", "absolute")
 
 
 def add_hpgl_arguments(p):
@@ -22,5 +22,8 @@ def add_hpgl_arguments(p):
     g.add_argument("--two-stroke-plus", action="store_true", default=None,
                    help="draw each plus sign as two strokes, a pen lift per arm (default: one stroke that goes "
                         "out and back along the vertical arm: half the lifts)")
+    g.add_argument("--absolute", action="store_true", default=None,
+                   help="absolute coordinates throughout (default: one absolute move per pen, then PR relative "
+                        "moves: ~40 %% fewer bytes on a slow serial line)")
     g.add_argument("--two-opt", type=int, metavar="PASSES", help="2-opt/Or-opt passes after nearest neighbour (default 1, skipped above 100,000 "
                    "strokes unless given)")

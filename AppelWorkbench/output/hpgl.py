@@ -1,4 +1,5 @@
-"""Drawing -> HPGL text for a device profile (pure): pens per layer, optimized pen paths, absolute integer units."""
+"""Drawing -> HPGL text for a device profile (pure): pens per layer, optimized pen paths, integer units
+(relative moves after one absolute move per pen, or absolute throughout)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ class HpglOptions:
     optimize: OptimizeSettings | None = OptimizeSettings()
     dashes: bool = True                  # dashed layers (hidden lines) plotted as their dashes, as the SVG shows them
     one_stroke_plus: bool = True         # each plus sign of a tone layer in one stroke (one pen lift, not two)
+    relative: bool = True                # PR moves (short numbers: ~40 % fewer bytes on the line); False: PA throughout
 
 
 @dataclass
@@ -85,18 +87,30 @@ def plotter_from_page(drawing, device: Device, options: HpglOptions):
     return M, off, paper, size
 
 
-def _pen_commands(polylines, M, off, max_bytes):
-    """PU/PD commands for ordered polylines (page mm) in absolute integer plotter units."""
+def _pen_commands(polylines, M, off, max_bytes, relative=False):
+    """PU/PD commands for ordered polylines (page mm) in integer plotter units: absolute, or (relative)
+    one absolute PU to the first point, then PR and every move as the difference of the rounded
+    absolute points (so no rounding accumulates: each point lands exactly where PA would put it)."""
     cmds = []
+    prev = None
     for p in polylines:
         q = np.rint(np.asarray(p, float) @ M.T + off).astype(np.int64)
         keep = np.r_[True, np.any(q[1:] != q[:-1], axis=1)]
         q = q[keep]
         if len(q) == 1:
             q = np.vstack([q, q])       # a mark smaller than a plotter unit: a dot
-        cmds.append(f"PU{q[0, 0]},{q[0, 1]};")
+        if not relative:
+            first, rest = q[0], q[1:]
+        elif prev is None:
+            cmds += ["PA;", f"PU{q[0, 0]},{q[0, 1]};", "PR;"]
+            first, rest = None, np.diff(q, axis=0)
+        else:
+            first, rest = q[0] - prev, np.diff(q, axis=0)
+        if first is not None:
+            cmds.append(f"PU{first[0]},{first[1]};")
+        prev = q[-1]
         cur = "PD"
-        for x, y in q[1:].tolist():
+        for x, y in rest.tolist():
             item = f"{x},{y}"
             if len(cur) + len(item) + 2 > max_bytes and cur != "PD":
                 cmds.append(cur + ";")
@@ -179,7 +193,7 @@ def drawing_to_hpgl(drawing, device: Device, options: HpglOptions = HpglOptions(
             cmds.append(f"VS{speeds[pen]:g};")
         elif speeds:
             cmds.append("VS;")          # back to the default speed after another pen's VS
-        cmds += _pen_commands(polys, M, off, device.max_command_bytes)
+        cmds += _pen_commands(polys, M, off, device.max_command_bytes, options.relative)
         if polys:
             start = tuple(polys[-1][-1])
     cmds += ["PU;", "SP0;"]
@@ -204,7 +218,7 @@ def hpgl_request(d):
     options = HpglOptions(paper=d.get("paper"), placement=d.get("place") or "center",
                           rotation=d.get("rotate"), pen_map=parse_pen_map(d.get("pen") or ()),
                           pen_speeds=tuple(speeds), optimize=opt, dashes=not d.get("solid_hidden"),
-                          one_stroke_plus=not d.get("two_stroke_plus"))
+                          one_stroke_plus=not d.get("two_stroke_plus"), relative=not d.get("absolute"))
     device.paper(options.paper)          # an unknown paper fails before any rendering
     return str(d["hpgl"]), device, options
 

@@ -287,7 +287,9 @@ class Sender:
             out.append(f"SP{st.pen};")
         if st.speed:
             out.append(f"VS{st.speed:g};")
-        out.append(f"PU{int(round(st.x))},{int(round(st.y))};")
+        out.append(f"PU{int(round(st.x))},{int(round(st.y))};")   # absolute: IN resets to PA
+        if not st.absolute:
+            out.append("PR;")                                   # the moves after k are relative
         if st.down:
             out.append("PD;")
         return out

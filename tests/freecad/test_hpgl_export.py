@@ -1,7 +1,6 @@
 """HPGL from a ShadedView (File > Export, Export HPGL) and Send to plotter over a real pty (emulator)."""
 
 import importlib.util
-import re
 
 import numpy as np
 import pytest
@@ -42,8 +41,13 @@ def test_export_hpgl_writes_the_views_strokes_or_says_plainly_it_is_not_there(vi
     # The pen-down points span the drawing's strokes at the device's unit (40 / mm or 1021 / in).
     from AppelWorkbench.output.devices import load_device
     dev = load_device(hpgl_export.device_name())
-    pts = np.array([float(v) for cmd in re.findall(r"PD([-0-9.,]+)", text) for v in cmd.split(",") if v],
-                   float).reshape(-1, 2) / dev.units_per_mm
+    # (Interpreted, not read off the PD numbers: after each pen's first move they are relative.)
+    from AppelWorkbench.output.hpgl_interp import PenState, split_commands, step
+    st, segs = PenState(), []
+    for c in split_commands(text):
+        st, drawn = step(st, c)
+        segs += drawn
+    pts = np.array([s[:4] for s in segs], float).reshape(-1, 2) / dev.units_per_mm
     lo, hi = view.Proxy.result.drawing.bounds()
     assert np.allclose(sorted(np.ptp(pts, axis=0)), sorted(hi - lo), atol=0.2)
 

@@ -208,3 +208,26 @@ def test_the_summary_gives_the_serial_line_time_and_says_when_it_is_the_slower()
     slow_dev = dataclasses.replace(dev, baud=50)    # ten bytes a second: the file outlasts the mechanism
     assert line_seconds(nbytes, 50) > res.plot_time_s
     assert "the slower" in hpgl_summary(res, slow_dev)
+
+
+def test_relative_moves_draw_exactly_the_absolute_segments_in_fewer_bytes():
+    # A tone of 400 plus signs: short moves, where PR's small numbers pay most.
+    d = small()
+    g = np.stack(np.meshgrid(np.linspace(15, 85, 20), np.linspace(15, 45, 20)), -1).reshape(-1, 2)
+    for x, y in g:
+        d.layer("tone").add(np.array([[x - 0.6, y], [x + 0.6, y]]))
+        d.layer("tone").add(np.array([[x, y - 0.6], [x, y + 0.6]]))
+    for name in device_names():
+        dev = load_device(name)
+        rel = drawing_to_hpgl(d, dev).text
+        ab = drawing_to_hpgl(d, dev, HpglOptions(relative=False)).text
+        assert "PR;" in rel and "PR" not in ab, name
+        # The same segments, in the same order, to the plotter unit: PR moves are differences of the
+        # rounded absolute points, so nothing accumulates.
+        assert _drawn(rel) == _drawn(ab), name
+        assert len(rel) < 0.75 * len(ab), (name, len(rel), len(ab))
+        # Every pen's strokes start with one absolute move (a pen change never inherits a position).
+        cmds = [c.strip() for c in split_commands(rel) if not c.startswith("VS")]
+        for k, c in enumerate(cmds):
+            if c.startswith("SP") and c != "SP0;":
+                assert cmds[k + 1] == "PA;" and cmds[k + 2].startswith("PU") and cmds[k + 3] == "PR;", (name, cmds[k:k + 4])
