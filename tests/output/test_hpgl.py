@@ -231,3 +231,9 @@ def test_relative_moves_draw_exactly_the_absolute_segments_in_fewer_bytes():
         for k, c in enumerate(cmds):
             if c.startswith("SP") and c != "SP0;":
                 assert cmds[k + 1] == "PA;" and cmds[k + 2].startswith("PU") and cmds[k + 3] == "PR;", (name, cmds[k:k + 4])
+
+
+def test_absolute_flag_reaches_the_writer():
+    from AppelWorkbench.output.hpgl import hpgl_request
+    assert hpgl_request({"hpgl": "x.hpgl"})[2].relative
+    assert not hpgl_request({"hpgl": "x.hpgl", "absolute": True})[2].relative
