@@ -20,6 +20,8 @@ def add_arguments(p):
     p.add_argument("--drop-after", type=int, metavar="N", help="drop the line after N bytes (fault injection)")
     p.add_argument("--fault", choices=("cable", "power"), default="cable",
                    help="what a drop is: cable (plotter keeps its buffer) or power (loses it)")
+    p.add_argument("--lose-byte", type=int, action="append", default=[], metavar="N",
+                   help="line noise: lose the N-th byte received (1 = the first); repeatable")
     p.add_argument("--exit-idle", type=float, metavar="S",
                    help="exit once S seconds pass with nothing to do after something was drawn")
     p.add_argument("--silent", action="store_true", help="never answer queries (a plotter that is off-line)")
@@ -36,7 +38,7 @@ def main(args):
     speed = args.speed or 10.0 * dev.pen_down_cm_s
     emu = PlotterEmulator(args.buffer, args.handshake, dev.units_per_mm, pen_down_mm_s=speed,
                           pen_up_mm_s=args.speed or 10.0 * dev.pen_up_cm_s, pen_lift_s=dev.pen_lift_s if args.lift is None else args.lift,
-                          answers=not args.silent, drop_after=args.drop_after, fault=args.fault,
+                          answers=not args.silent, drop_after=args.drop_after, fault=args.fault, lose_bytes=args.lose_byte,
                           log=lambda m: print(f"emulator: {m}", file=sys.stderr, flush=True))
     port = emu.start()
     if args.link:

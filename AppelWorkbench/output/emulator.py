@@ -35,11 +35,12 @@ class PlotterEmulator:
     space falls under xoff_free and XON at xon_free, "rtscts" stops reading when the buffer is full (CTS low).
     drop_after: the line drops after this many bytes; fault "cable" keeps the buffer and pen state (the plotter
     drains what it has), "power" loses them (a power cycle).
+    lose_bytes: byte numbers (1 = the first received) that line noise loses: the rest arrives, that byte never.
     """
 
     def __init__(self, buffer_bytes=256, handshake="query", units_per_mm=40.0, pen_down_mm_s=400.0,
                  pen_up_mm_s=None, pen_lift_s=0.0, time_scale=1.0, answers=True, drop_after=None, fault="cable",
-                 xoff_free=None, xon_free=None, log=None):
+                 xoff_free=None, xon_free=None, log=None, lose_bytes=(), record=False):
         if fault not in FAULTS:
             raise ValueError(f"fault must be one of {FAULTS}")
         self.size = int(buffer_bytes)
@@ -52,6 +53,8 @@ class PlotterEmulator:
         self.answers = answers
         self.drop_after = drop_after
         self.fault = fault
+        self.lose_bytes = frozenset(int(k) for k in lose_bytes)
+        self.received = bytearray() if record else None     # every byte off the line, lost ones too (tests)
         self.xoff_free = self.size // 2 if xoff_free is None else int(xoff_free)
         self.xon_free = (3 * self.size) // 4 if xon_free is None else int(xon_free)
         self.log = log
@@ -173,6 +176,12 @@ class PlotterEmulator:
             return
         for b in data:
             self.bytes_received += 1
+            if self.received is not None:
+                self.received.append(b)
+            if self.bytes_received in self.lose_bytes:
+                if self.log:
+                    self.log(f"line noise: byte {self.bytes_received} ({chr(b)!r}) lost")
+                continue
             self._byte(b)
             if self.xoff_sent:
                 self.most_after_xoff = max(self.most_after_xoff, self.bytes_received - self.xoff_at)
@@ -195,6 +204,8 @@ class PlotterEmulator:
     def _byte(self, b):
         # Device-control escapes are acted on at once and never enter the buffer (HP 7475A manual, ch. 10).
         if self.escape or b == 0x1B:
+            if b == 0x1B:
+                self.escape.clear()       # an ESC starts a new sequence (one cut off by a line drop is dropped)
             self.escape.append(b)
             self._escape()
             return

@@ -168,13 +168,25 @@ class Sender:
         self.header = {"version": 1, "file": source_name, "sha256": self.sha, "commands": len(self.commands),
                        "device": device.name}
         self.journal_file = journal_file
-        # The pen state before every command, and the estimated time of each.
+        # The pen state before every command (and after the last), the estimated time of each, and whether
+        # the pen's position is known there (after an absolute move) for checking the plotter's OA answers.
         self.before, st = [], PenState()
         self.durations = []
+        self.position_known, known, integral = [], False, True
         for c in self.commands:
             self.before.append(st)
+            self.position_known.append(known)
             self.durations.append(command_duration_s(st, c, device))
             st, _ = step(st, c)
+            if mnemonic(c) in ("PU", "PD", "PA", "PR"):
+                v = numbers(c)
+                integral = integral and all(float(x).is_integer() for x in v)
+                known = known or (bool(v) and st.absolute)
+        self.before.append(st)
+        self.position_known.append(known)
+        # Integer coordinates (every file we write): the plotter's position must match to the unit. Fractional
+        # ones are rounded by the plotter in ways of its own, so they are not checked.
+        self.check_position = integral
         self.remaining_s = np.r_[np.cumsum(self.durations[::-1])[::-1], 0.0]
         self.paused = False
         self.interrupts = 0
@@ -220,11 +232,35 @@ class Sender:
             line, _, self.rx = self.rx.partition(b"\r")
             fields = line.strip().replace(b"\n", b"").split(b",")
             if len(fields) >= 3 and self.pending_oa:
-                offset, done_after = self.pending_oa.popleft()
+                offset, done_after, at = self.pending_oa.popleft()
+                self._check_position(fields, at)
                 self.confirmed_offset = max(self.confirmed_offset, offset)
                 self.journal.confirm(done_after)
             elif len(fields) == 1 and fields[0].strip().lstrip(b"-").isdigit():
                 self.numbers.append(int(fields[0]))
+
+    def _check_position(self, fields, at):
+        """An OA answer is the pen's position once everything before it has run: where the file puts it. A
+        byte lost or garbled on the line moves it (a relative move carries the error on), so a mismatch stops
+        the job before more is drawn astray: the plotter's buffer is discarded and the pen lifted; the journal
+        keeps the last position that matched, and --resume redraws from there after an absolute move."""
+        if not (self.check_position and self.position_known[at]):
+            return
+        try:
+            x, y = int(fields[0]), int(fields[1])
+        except ValueError:
+            return
+        want = self.before[at]
+        if abs(x - want.x) <= 0.5 and abs(y - want.y) <= 0.5:
+            return
+        try:
+            self.ser.write(ESC_K + b"PU;")   # not self._write: it reads answers while it paces
+        except Exception:
+            pass
+        raise PlotterError(f"the plotter reports its pen at ({x},{y}) where the file puts it at ({want.x:.0f},{want.y:.0f}) "
+                           f"(before command {at}): bytes were lost or garbled on the line; check the cable, the "
+                           "baud rate and the handshake, then run the same command with --resume (it redraws from "
+                           f"command {self.journal.confirmed})")
 
     def _ask(self, query: bytes, what):
         """Send a device-control query and wait for its numeric answer."""
@@ -351,11 +387,13 @@ class Sender:
         if on_progress:
             on_progress(self.journal.confirmed, len(self.commands), 0.0)
 
-    def _send_oa(self, done_after):
+    def _send_oa(self, done_after, at=None):
+        """OA after the bytes sent so far: its answer confirms the commands before done_after, and is the
+        pen's position before command `at` (all sent; done_after unless the pause asks)."""
         # Registered before writing: a quick plotter can answer while the bytes are still being paced out.
         self.sent += 3
         self.stats["oa_queries"] += 1
-        self.pending_oa.append((self.sent, done_after))
+        self.pending_oa.append((self.sent, done_after, done_after if at is None else at))
         self._write(b"OA;")
 
     def _wait_confirmation(self):
@@ -383,7 +421,7 @@ class Sender:
         """Ctrl-C: lift the pen after the command in progress, wait for it, then continue or stop."""
         self._write(b"PU;")
         self.sent += 3
-        self._send_oa(self.journal.confirmed)       # only to wait for the pen: it confirms nothing new
+        self._send_oa(self.journal.confirmed, at=self.sent_cmd)   # only to wait for the pen: confirms nothing new
         while self.pending_oa:
             self._wait_confirmation()
         print(f"\npaused with the pen up before command {next_cmd} of {len(self.commands)}; "

@@ -125,7 +125,8 @@ def _serve(conn, handshake, units_per_mm, kw):
             conn.send(emu.wait_idle(*args))
         elif cmd == "state":
             conn.send({"segments": list(emu.segments), "error": emu.error, "max_fill": emu.max_fill, "after_xoff": emu.most_after_xoff, "pen_down": emu.state.down,
-                       "bytes": emu.bytes_received})
+                       "bytes": emu.bytes_received,
+                       "received": bytes(emu.received) if emu.received is not None else None})
         elif cmd == "stop":
             emu.stop()
             conn.send(True)

@@ -124,3 +124,47 @@ def test_line_drops_at_20_random_offsets_then_resume(small_drawing, tmp_path):
         finally:
             emu.stop()
     print(f"fault injection: 20 drops, worst {worst} strokes drawn twice (bound {bound})")
+
+
+def test_a_byte_lost_to_line_noise_stops_the_job_at_the_next_position_answer_and_resume_completes_it(
+        small_drawing, tmp_path):
+    # A digit lost from a relative move puts every later stroke off by its error: the plotter's OA answer
+    # then disagrees with the file, the sender discards the plotter's buffer, lifts the pen and stops; the
+    # journal keeps the last answer that agreed, and --resume (absolute move first) draws the rest. In
+    # xonxoff mode the bytes on the line are the same every run, so a clean run shows which byte is a digit.
+    device = fast_device()
+    text = drawing_to_hpgl(small_drawing, device).text
+    emu = EmulatorProcess("xonxoff", device, record=True)
+    try:
+        Sender(text, device, emu.start(), settings("xonxoff"), str(tmp_path / "clean.journal")).run()
+        assert emu.wait_idle(30)
+        stream = emu.state()["received"]
+    finally:
+        emu.stop()
+    # Digits inside PD coordinate lists, at a third and at two thirds of the stream.
+    starts = [i for i in range(len(stream) - 2) if stream[i:i + 2] == b"PD"]
+    picks = []
+    for frac in (1 / 3, 2 / 3):
+        j = next(s for s in starts if s > frac * len(stream))
+        picks.append(j + 2 + next(k for k, c in enumerate(stream[j + 2:j + 12]) if chr(c).isdigit() and
+                                  chr(stream[j + 3 + k]).isdigit()))
+    for n, pos in enumerate(picks):
+        emu = EmulatorProcess("xonxoff", device, lose_bytes=[pos + 1])
+        journal = tmp_path / f"noisy{n}.journal"
+        try:
+            port = emu.start()
+            with pytest.raises(PlotterError, match=r"reports its pen at .* lost or garbled .* --resume"):
+                Sender(text, device, port, settings("xonxoff"), str(journal)).run()
+            assert journal.exists()
+            assert emu.wait_idle(10)
+            stats = Sender(text, device, emu.reconnect(), settings("xonxoff"), str(journal)).run(resume=True)
+            assert emu.wait_idle(30)
+            st = emu.state()
+            assert st["error"] is None, st["error"]
+            missing, foreign, dup = compare_strokes(small_drawing, device, st["segments"])
+            assert not missing, f"byte {pos + 1} lost: {len(missing)} strokes never drawn"
+            # What ran astray before the answer came: at most the strokes of one confirmation window.
+            assert len(foreign) <= redraw_bound(text, 2 * 256 + 3), f"byte {pos + 1} lost: {len(foreign)} foreign strokes"
+            assert stats["resumed_from"] > 0 and not journal.exists()
+        finally:
+            emu.stop()
