@@ -244,12 +244,13 @@ def run_job(job: Job, loaded=None) -> JobResult:
 def hpgl_summary(res, device):
     """One line of pen-path statistics for the user (before -> after optimization, estimated plot time, and
     the time the serial line needs for the file: at 9600 baud it can be the slower of the two)."""
-    from ..output.plotter import line_seconds   # the sender's own pacing formula (only when HPGL is asked for)
+    # The sender's own pacing formula and its OA queries (imported only when HPGL is asked for).
+    from ..output.plotter import bytes_on_line, line_seconds
 
     b, a = res.before, res.after
     mech = res.plot_time_s
     nbytes = len(res.text.encode("ascii", "replace"))
-    send = line_seconds(nbytes, device.baud)
+    send = line_seconds(bytes_on_line(res.text, device.buffer_bytes), device.baud)
     slower = ", the slower: the plot can not go faster" if send > mech else ""
     return (f"HPGL for {device.name}: {a.strokes} strokes ({b.strokes} before, {a.duplicates_dropped} duplicates "
             f"dropped, {a.joins} joins), pen-up travel {b.pen_up_mm / 1000:.2f} m -> {a.pen_up_mm / 1000:.2f} m, "

@@ -33,6 +33,28 @@ def line_seconds(nbytes, baud):
     return 10.0 * nbytes / float(baud)
 
 
+def confirm_interval(buffer_bytes, confirm_every=None):
+    """Bytes of commands between two OA position queries: a quarter of the plotter's buffer by default."""
+    return confirm_every or max(24, buffer_bytes // 4)
+
+
+def bytes_on_line(text, buffer_bytes, confirm_every=None):
+    """Bytes a fresh job puts on the line for `text`: ESC.K and ESC.L first, the commands, and an OA
+    after every confirmation interval and after the last (the sender's own rule); not the ESC.B
+    queries of `query` mode (3 bytes each), whose number depends on how fast the pen drains the buffer."""
+    every = confirm_interval(buffer_bytes, confirm_every)
+    cmds = split_commands(text)
+    total, since = len(ESC_K) + len(ESC_L), 0
+    for i, c in enumerate(cmds):
+        n = len(c.encode())
+        total += n
+        since += n
+        if since >= every or i == len(cmds) - 1:
+            total += 3
+            since = 0
+    return total
+
+
 class PlotterError(InputError):
     """The line or the plotter failed (missing or busy port, no answer, lost line); the journal is kept."""
 
@@ -300,7 +322,7 @@ class Sender:
             self.buffer = max(16, size if size > 0 else self.device.buffer_bytes)
             big = self.s.handshake in ("xonxoff", "rtscts")
             self.window = self.s.window or (2 * self.buffer if big else self.buffer)
-            self.confirm_every = self.s.confirm_every or max(24, self.buffer // 4)
+            self.confirm_every = confirm_interval(self.buffer, self.s.confirm_every)
             self._stream(start, on_progress)
             done = True
         finally:

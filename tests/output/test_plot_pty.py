@@ -168,3 +168,18 @@ def test_a_byte_lost_to_line_noise_stops_the_job_at_the_next_position_answer_and
             assert stats["resumed_from"] > 0 and not journal.exists()
         finally:
             emu.stop()
+
+
+def test_the_bytes_on_the_line_are_what_the_summary_counts(small_drawing, tmp_path):
+    # xonxoff: no ESC.B queries, so the plotter receives exactly ESC.K, ESC.L, the file and the OA queries.
+    from AppelWorkbench.output.plotter import bytes_on_line
+    device = fast_device()
+    text = drawing_to_hpgl(small_drawing, device).text
+    emu = EmulatorProcess("xonxoff", device)
+    try:
+        stats = Sender(text, device, emu.start(), settings("xonxoff"), str(tmp_path / "j")).run()
+        assert emu.wait_idle(30)
+        got = emu.state()["bytes"]
+    finally:
+        emu.stop()
+    assert got == bytes_on_line(text, 256) == len(text.encode()) + 6 + 3 * stats["oa_queries"]
