@@ -24,6 +24,6 @@ def add_hpgl_arguments(p):
                         "out and back along the vertical arm: half the lifts)")
     g.add_argument("--absolute", action="store_true", default=None,
                    help="absolute coordinates throughout (default: one absolute move per pen, then PR relative "
-                        "moves: ~40 %% fewer bytes on a slow serial line)")
+                        "moves: the demo sheet 45 %% fewer bytes on a slow serial line)")
     g.add_argument("--two-opt", type=int, metavar="PASSES", help="2-opt/Or-opt passes after nearest neighbour (default 1, skipped above 100,000 "
                    "strokes unless given)")

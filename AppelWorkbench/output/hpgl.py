@@ -26,7 +26,7 @@ class HpglOptions:
     optimize: OptimizeSettings | None = OptimizeSettings()
     dashes: bool = True                  # dashed layers (hidden lines) plotted as their dashes, as the SVG shows them
     one_stroke_plus: bool = True         # each plus sign of a tone layer in one stroke (one pen lift, not two)
-    relative: bool = True                # PR moves (short numbers: ~40 % fewer bytes on the line); False: PA throughout
+    relative: bool = True                # PR moves (short numbers: the demo sheet 45 % fewer bytes); False: PA throughout
 
 
 @dataclass

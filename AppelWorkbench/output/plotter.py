@@ -26,6 +26,7 @@ from .devices import HANDSHAKES, Device
 from .hpgl_interp import PenState, mnemonic, numbers, split_commands, step
 
 ESC_B, ESC_L, ESC_K = b"\x1b.B", b"\x1b.L", b"\x1b.K"
+OA = b"OA;"                   # the position query each confirmation rides on
 
 
 def line_seconds(nbytes, baud):
@@ -36,6 +37,11 @@ def line_seconds(nbytes, baud):
 def confirm_interval(buffer_bytes, confirm_every=None):
     """Bytes of commands between two OA position queries: a quarter of the plotter's buffer by default."""
     return confirm_every or max(24, buffer_bytes // 4)
+
+
+def oa_due(since, every, last):
+    """An OA goes after a command once `every` bytes have been sent since the last one, and after the last."""
+    return since >= every or last
 
 
 def bytes_on_line(text, buffer_bytes, confirm_every=None):
@@ -49,8 +55,8 @@ def bytes_on_line(text, buffer_bytes, confirm_every=None):
         n = len(c.encode())
         total += n
         since += n
-        if since >= every or i == len(cmds) - 1:
-            total += 3
+        if oa_due(since, every, i == len(cmds) - 1):
+            total += len(OA)
             since = 0
     return total
 
@@ -394,11 +400,11 @@ class Sender:
             self.sent_cmd = max(self.sent_cmd, done_after)
             since_oa += len(data)
             self.stats["bytes"] += len(data)
-            if since_oa >= self.confirm_every or i == len(pieces) - 1:
+            if oa_due(since_oa, self.confirm_every, i == len(pieces) - 1):
                 self._send_oa(done_after)
                 since_oa = 0
                 if self.s.handshake == "query":
-                    free_budget -= 3
+                    free_budget -= len(OA)
             self._read_answers()
             if on_progress and time.monotonic() - last_progress > 0.2:
                 last_progress = time.monotonic()
@@ -413,10 +419,10 @@ class Sender:
         """OA after the bytes sent so far: its answer confirms the commands before done_after, and is the
         pen's position before command `at` (all sent; done_after unless the pause asks)."""
         # Registered before writing: a quick plotter can answer while the bytes are still being paced out.
-        self.sent += 3
+        self.sent += len(OA)
         self.stats["oa_queries"] += 1
         self.pending_oa.append((self.sent, done_after, done_after if at is None else at))
-        self._write(b"OA;")
+        self._write(OA)
 
     def _wait_confirmation(self):
         """Wait for the next OA answer; the plotter may first have to draw up to a window of commands."""

@@ -141,13 +141,13 @@ def test_a_byte_lost_to_line_noise_stops_the_job_at_the_next_position_answer_and
         stream = emu.state()["received"]
     finally:
         emu.stop()
-    # Digits inside PD coordinate lists, at a third and at two thirds of the stream.
-    starts = [i for i in range(len(stream) - 2) if stream[i:i + 2] == b"PD"]
+    # A digit followed by another digit inside a PD coordinate list, at a third and at two thirds of the stream.
     picks = []
     for frac in (1 / 3, 2 / 3):
-        j = next(s for s in starts if s > frac * len(stream))
-        picks.append(j + 2 + next(k for k, c in enumerate(stream[j + 2:j + 12]) if chr(c).isdigit() and
-                                  chr(stream[j + 3 + k]).isdigit()))
+        j = stream.index(b"PD", int(frac * len(stream))) + 2
+        while not (chr(stream[j]).isdigit() and chr(stream[j + 1]).isdigit()):
+            j += 1
+        picks.append(j)
     for n, pos in enumerate(picks):
         emu = EmulatorProcess("xonxoff", device, lose_bytes=[pos + 1])
         journal = tmp_path / f"noisy{n}.journal"
